@@ -84,6 +84,11 @@ const ACCEPTABLE_BACKWARD_RESIDUAL: f64 = 1.5e-8;
 /// keeps about six correct digits in any solution returned (CAREX example 14 with δ = 10⁻⁶, whose
 /// closed-loop poles are 5·10⁻¹³ from the axis, is refused rather than solved to four digits).
 const AXIS_TOL: f64 = 1e-10;
+/// A Newton correction that changes the closed loop F by at most this times ‖F‖_F keeps the Schur
+/// form of the previous F: 100 u, about ten times the backward error ‖F − Z T Zᵀ‖_F/‖F‖_F of a fresh
+/// Schur form on the launcher models (measured 1.3·10⁻¹⁵ on the 8-state design model). On that model
+/// the refinement step moves F by 8·10⁻¹⁵‖F‖ and the second Schur form, 9 % of the LQR, is saved.
+const SCHUR_REUSE_TOL: f64 = 100.0 * EPS;
 
 /// The stabilising solution of the CARE.
 #[derive(Debug, Clone)]
@@ -196,39 +201,36 @@ fn solve_checked(
     x.symmetrise();
 
     // Newton–Kleinman refinement, while the residual is above its round-off level and each step at
-    // least halves it. Every X kept is certified stabilising by the Schur form of its closed loop, and
+    // least halves it. Every X kept is certified stabilising by a Schur form of its closed loop, and
     // the last one is handed back (the LQR reads the closed-loop eigenstructure off it).
     let mut terms = residual(a, q, b_hat, &x);
+    let mut closed_loop = a.sub(&b_hat.mul(&terms.w));
+    let mut closed_loop_schur = certified_schur(&closed_loop, sign_iterations)?;
     let mut steps = 0;
     let mut refine = true;
-    let closed_loop_schur = loop {
-        let closed_loop = a.sub(&b_hat.mul(&terms.w));
-        let schur = schur::real_schur(&closed_loop.to_mat(), true)
-            .map_err(|_| RiccatiError::NoConvergence { iterations: sign_iterations + steps, residual: f64::NAN })?;
-        // The closed loop at the current X must be stable: otherwise the sign function has picked up an
-        // eigenvalue of H on (or numerically on) the imaginary axis.
-        let f_norm = closed_loop.frobenius();
-        if let Some(l) = schur.eigenvalues().into_iter().max_by(|p, q| p.re.total_cmp(&q.re)) {
-            if l.re >= -AXIS_TOL * f_norm.max(f64::MIN_POSITIVE) {
-                return Err(RiccatiError::ImaginaryAxisEigenvalue { re: l.re, im: l.im.abs() });
-            }
-        }
-        if !refine || steps == NEWTON_MAX_STEPS || terms.norm <= terms.roundoff_level(n) {
-            break schur;
-        }
-        let mut delta = lyapunov_schur(&schur, &terms.residual);
+    while refine && steps < NEWTON_MAX_STEPS && terms.norm > terms.roundoff_level(n) {
+        let mut delta = lyapunov_schur(&closed_loop_schur, &terms.residual);
         delta.symmetrise();
         let x_new = x.add(&delta);
         let terms_new = residual(a, q, b_hat, &x_new);
         steps += 1;
         if terms_new.norm >= terms.norm {
             // X is kept, and so is the Schur form of its closed loop.
-            break schur;
+            break;
         }
         refine = terms_new.norm <= 0.5 * terms.norm;
         x = x_new;
         terms = terms_new;
-    };
+        let closed_loop_new = a.sub(&b_hat.mul(&terms.w));
+        // A correction that moves the closed loop by no more than SCHUR_REUSE_TOL·‖F‖ leaves the
+        // Schur form in hand a backward-stable Schur form of the new closed loop (a freshly computed
+        // one is exact only for a matrix that near, too): it is kept rather than recomputed.
+        let moved = closed_loop_new.sub(&closed_loop).frobenius();
+        if !(moved <= SCHUR_REUSE_TOL * closed_loop_new.frobenius()) {
+            closed_loop_schur = certified_schur(&closed_loop_new, sign_iterations + steps)?;
+        }
+        closed_loop = closed_loop_new;
+    }
     let iterations = sign_iterations + steps;
     let x_norm = x.frobenius();
     let residual_rel = if x_norm > 0.0 { terms.norm / x_norm } else { terms.norm };
@@ -238,6 +240,21 @@ fn solve_checked(
         return Err(RiccatiError::NoConvergence { iterations, residual: residual_rel });
     }
     Ok((CareSolution { x: x.to_mat(), residual_rel, iterations }, closed_loop_schur))
+}
+
+/// The real Schur form (with Z) of the closed loop F, refused unless every eigenvalue lies at least
+/// AXIS_TOL·‖F‖_F left of the imaginary axis: otherwise the sign function has picked up an eigenvalue
+/// of H on (or numerically on) the axis.
+fn certified_schur(closed_loop: &Dense, iterations: usize) -> Result<schur::RealSchur, RiccatiError> {
+    let schur = schur::real_schur(&closed_loop.to_mat(), true)
+        .map_err(|_| RiccatiError::NoConvergence { iterations, residual: f64::NAN })?;
+    let f_norm = closed_loop.frobenius();
+    if let Some(l) = schur.eigenvalues().into_iter().max_by(|p, q| p.re.total_cmp(&q.re)) {
+        if l.re >= -AXIS_TOL * f_norm.max(f64::MIN_POSITIVE) {
+            return Err(RiccatiError::ImaginaryAxisEigenvalue { re: l.re, im: l.im.abs() });
+        }
+    }
+    Ok(schur)
 }
 
 fn check_shapes(a: &Mat<f64>, b: &Mat<f64>, q: &Mat<f64>, r: &Mat<f64>) -> Result<(), RiccatiError> {
