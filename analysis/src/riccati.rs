@@ -6,17 +6,22 @@
 //!
 //! # Method
 //!
-//! 1. **Checks.** Shapes; Q and R symmetric; R positive definite (Cholesky R = L Lᵀ); a PBH rank test on
-//!    every eigenvalue λ of A with Re λ ≥ −10⁻⁹‖A‖ (Hautus 1969; Zhou, Doyle & Glover, *Robust and
-//!    Optimal Control*, 1996, Thm 3.1 p. 47 and Thm 3.3 p. 52): (A, B) is stabilisable iff
-//!    rank [A − λI, B] = n and (Q, A) is detectable iff rank [A − λI; C] = n for all such λ, where
-//!    CᵀC = Q. Each rank is decided by the smallest singular value of the matrix with its two blocks
-//!    normalised to unit Frobenius norm (decided from two-sided bounds on it, see
-//!    `is_rank_deficient`), so that a failure names the offending mode. B is replaced
-//!    by B̂ = B L⁻ᵀ (R = L Lᵀ, same rank, the input weighting the equation actually sees) and C is the
-//!    pivoted Cholesky factor of Q (same kernel as Q): testing with Q itself would square the spread
-//!    of the state weights, and CAREX example 12 (Q ≻ 0 with weights 10⁻⁶…10⁶) would be refused as
-//!    undetectable. An indefinite Q (which the equation allows) is tested as it is.
+//! 1. **Checks.** Shapes; Q and R symmetric; R positive definite (Cholesky R = L Lᵀ). Stabilisability
+//!    and detectability by PBH rank tests on the eigenvalues λ of A with Re λ ≥ −10⁻⁹‖A‖ (Hautus
+//!    1969; Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, Thm 3.1 p. 47 and Thm 3.3 p. 52):
+//!    (A, B) is stabilisable iff rank [A − λI, B] = n and (Q, A) is detectable iff
+//!    rank [A − λI; C] = n for all such λ, where CᵀC = Q. Each rank is decided by the smallest
+//!    singular value of the matrix with its two blocks normalised to unit Frobenius norm (decided from
+//!    two-sided bounds on it, see `is_rank_deficient`), so that a failure names the offending mode. B
+//!    is replaced by B̂ = B L⁻ᵀ (R = L Lᵀ, same rank, the input weighting the equation actually sees)
+//!    and C is the pivoted Cholesky factor of Q (same kernel as Q): testing with Q itself would square
+//!    the spread of the state weights, and CAREX example 12 (Q ≻ 0 with weights 10⁻⁶…10⁶) would be
+//!    refused as undetectable. An indefinite Q (which the equation allows) is tested as it is.
+//!    The tests run where they cost least. A stabilising solution proves stabilisability, so the
+//!    stabilisability tests only run to explain a failed solve. So do the detectability tests of
+//!    imaginary-axis modes, which make the Hamiltonian singular on the axis. An undetectable mode λ
+//!    off the axis still allows a stabilising X, but then −λ or λ is an eigenvalue of the closed loop
+//!    (`check_modes`): after the solve, only the modes of A so mirrored are tested.
 //! 2. **Hamiltonian.** With G = B R⁻¹ Bᵀ = B̂ B̂ᵀ (B̂ = B L⁻ᵀ), H = [[A, −G], [−Q, −Aᵀ]]; its stable
 //!    invariant subspace is the range of [I; X] (Laub 1979, IEEE TAC 24(6) p. 913). Substituting
 //!    X = ρ X̃ gives the same equation with G̃ = ρG, Q̃ = Q/ρ (a diagonal similarity of H, which keeps its
@@ -66,6 +71,10 @@ use crate::schur;
 const EPS: f64 = f64::EPSILON / 2.0;
 /// Modes with Re λ ≥ −MODE_TOL·‖A‖_F are tested for stabilisability and detectability.
 const MODE_TOL: f64 = 1e-9;
+/// How near (relative to ‖A‖_F + ‖F‖_F) a closed-loop eigenvalue must come to −λ or λ for the mode λ
+/// of A to get its detectability test (`check_modes`). The eigenvalues compared carry errors of order
+/// u times their condition numbers, and a test too many only costs time: the filter is loose.
+const MIRROR_TOL: f64 = 1e-6;
 /// Smallest singular value of the normalised PBH matrices below which the rank is deficient.
 const PBH_TOL: f64 = 1e-10;
 /// Relative asymmetry ‖M − Mᵀ‖_F / ‖M‖_F accepted for Q and R.
@@ -152,14 +161,20 @@ pub(crate) fn care_with_closed_loop(
     }
     let b_hat = b.solve_lower_transposed_right(&l);
 
-    // Detectability up front. Stabilisability is proved by any stabilising solution, so its PBH
-    // tests only run to explain a failure (and first, so that a pair failing both is reported as
-    // not stabilisable, whichever test would have failed first).
-    if let Err(e) = check_modes(&a, &b_hat, &q, Pbh::Detectability) {
-        return Err(check_modes(&a, &b_hat, &q, Pbh::Stabilisability).err().unwrap_or(e));
-    }
-    let explain = |e: RiccatiError| check_modes(&a, &b_hat, &q, Pbh::Stabilisability).err().unwrap_or(e);
-    solve_checked(&a, &b_hat, &q, n).map_err(explain)
+    // Stabilisability is proved by any stabilising solution, so its PBH tests only run to explain a
+    // failure, and first, so that a pair failing both tests is reported as not stabilisable. An
+    // undetectable mode on the imaginary axis also makes the solve fail, and is named the same way.
+    let explain = |e: RiccatiError| {
+        check_modes(&a, &b_hat, &q, Pbh::Stabilisability, None)
+            .and_then(|()| check_modes(&a, &b_hat, &q, Pbh::Detectability, None))
+            .err()
+            .unwrap_or(e)
+    };
+    let (solution, closed_loop) = solve_checked(&a, &b_hat, &q, n).map_err(explain)?;
+    // An undetectable mode λ off the axis does not stop the solve: it leaves its trace in the closed
+    // loop instead (see `check_modes`), which narrows the PBH tests to the modes so traced.
+    check_modes(&a, &b_hat, &q, Pbh::Detectability, Some(&closed_loop))?;
+    Ok((solution, closed_loop))
 }
 
 /// The sign-function solve and its refinement, on data already checked.
@@ -356,9 +371,20 @@ enum Pbh {
     Detectability,
 }
 
-fn check_modes(a: &Dense, b: &Dense, q: &Dense, test: Pbh) -> Result<(), RiccatiError> {
-    // C with CᵀC = Q (rank-revealing), or Q itself if it is indefinite.
-    let c = psd_factor(q).unwrap_or_else(|| q.clone());
+/// PBH tests at every mode λ of A with Re λ ≥ −MODE_TOL·‖A‖_F (one of each conjugate pair).
+///
+/// With `closed_loop`, the eigenvalues of F = A − G X at a stabilising solution X, the detectability
+/// test is narrowed to the modes that F traces: if A v = λ v and Q v = 0, the CARE applied to v gives
+/// Fᵀ(X v) = −λ (X v), so either X v ≠ 0 and −λ is an eigenvalue of F, or X v = 0 and F v = λ v, λ
+/// itself an eigenvalue of F. A mode with neither −λ nor λ within MIRROR_TOL·(‖A‖_F + ‖F‖_F) of the
+/// spectrum of F is therefore detectable, and is not tested; the others are, by the full PBH test.
+fn check_modes(
+    a: &Dense,
+    b: &Dense,
+    q: &Dense,
+    test: Pbh,
+    closed_loop: Option<&schur::RealSchur>,
+) -> Result<(), RiccatiError> {
     let n = a.rows;
     let a_norm = a.frobenius();
     let eigenvalues = schur::eigenvalues(&a.to_mat())
@@ -372,9 +398,18 @@ fn check_modes(a: &Dense, b: &Dense, q: &Dense, test: Pbh) -> Result<(), Riccati
             modes.push(l);
         }
     }
+    if let Some(schur) = closed_loop {
+        let spectrum = schur.eigenvalues();
+        // ‖T‖_F = ‖F‖_F, T being orthogonally similar to F.
+        let f_norm = schur.t.iter().map(|t| t * t).sum::<f64>().sqrt();
+        let near = MIRROR_TOL * (a_norm + f_norm);
+        modes.retain(|&l| spectrum.iter().any(|&mu| (mu + l).norm() <= near || (mu - l).norm() <= near));
+    }
     if modes.is_empty() {
         return Ok(());
     }
+    // C with CᵀC = Q (rank-revealing), or Q itself if it is indefinite.
+    let c = psd_factor(q).unwrap_or_else(|| q.clone());
     modes.sort_by(|p, q| q.re.total_cmp(&p.re).then(q.im.total_cmp(&p.im)));
     let scale = |x: f64| if x > 0.0 { 1.0 / x } else { 1.0 };
     let (sa, sb, sc) = (scale(a_norm), scale(b.frobenius()), scale(c.frobenius()));
@@ -1842,6 +1877,59 @@ pub(crate) mod tests {
             let other = care_by_eigenvectors(&a, &b, &q, &r);
             let diff = relative_error(&sol.x, &other);
             assert!(diff <= 1e-8, "n={n}: sign vs eigenvector route {diff:e}");
+        }
+    }
+
+    /// Detectability is decided after the solve, through the closed loop (`check_modes`): a mode
+    /// planted in ker C of a random system, hidden by a random similarity, must be named when it is
+    /// unstable (real, or a complex pair) and accepted when it is stable or when C sees it.
+    #[test]
+    fn planted_unobservable_modes_are_found_through_the_closed_loop() {
+        let mut rng = Random(0x9e37_79b9_7f4a_7c15);
+        // (mode block, its eigenvalue with Im ≥ 0, whether C sees the block, expected refusal)
+        let pair = |re: f64, im: f64| mat(&[&[re, im], &[-im, re]]);
+        let cases = [
+            (diag(&[0.7]), Complex64::new(0.7, 0.0), false, true),
+            (pair(0.3, 2.0), Complex64::new(0.3, 2.0), false, true),
+            (diag(&[-0.4]), Complex64::new(-0.4, 0.0), false, false),
+            (pair(0.3, 2.0), Complex64::new(0.3, 2.0), true, false),
+        ];
+        for (case, (block, lambda, seen, refused)) in cases.iter().enumerate() {
+            let (k, rest, m, p) = (block.nrows(), 6, 2, 3);
+            let n = k + rest;
+            let inner = rng.matrix(rest, rest);
+            let a0 = Mat::from_fn(n, n, |i, j| match (i < k, j < k) {
+                (true, true) => block[(i, j)],
+                (false, false) => inner[(i - k, j - k)],
+                // The rest drives the planted states but not the reverse, so the mode's eigenvectors
+                // stay in span(e₁…e_k), which C ignores unless `seen`.
+                (true, false) => 0.5 * rng.next(),
+                (false, true) => 0.0,
+            });
+            let c_rest = rng.matrix(p, rest);
+            let c0 = Mat::from_fn(p, n, |i, j| {
+                if j >= k {
+                    c_rest[(i, j - k)]
+                } else if *seen {
+                    1.0
+                } else {
+                    0.0
+                }
+            });
+            let b0 = rng.matrix(n, m);
+            let t = rng.matrix(n, n) + Mat::<f64>::identity(n, n) * 3.0;
+            let t_inv = t.partial_piv_lu().solve(Mat::<f64>::identity(n, n));
+            let (a, b, c) = (&t * &a0 * &t_inv, &t * &b0, &c0 * &t_inv);
+            let q = c.transpose() * &c;
+            let r = Mat::<f64>::identity(m, m);
+            match (care(&a, &b, &q, &r), refused) {
+                (Err(RiccatiError::NotDetectable { re, im }), true) => assert!(
+                    (Complex64::new(re, im) - lambda).norm() <= 1e-8,
+                    "case {case}: named {re} {im:+}i, planted {lambda}"
+                ),
+                (Ok(sol), false) => assert_solution(&a, &b, &q, &r, &sol, 1e-10),
+                (other, _) => panic!("case {case}: planted {lambda} (seen: {seen}), got {other:?}"),
+            }
         }
     }
 
