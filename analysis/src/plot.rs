@@ -1,4 +1,5 @@
-//! Plots of already-computed results: pole maps and grids of x-y line panels.
+//! Plots of already-computed results: pole maps, grids of x-y line panels and
+//! labelled scatter maps (`scatter`).
 //!
 //! Nothing here computes anything about the system; the functions take plain
 //! data and draw it, to PNG or SVG.
@@ -23,6 +24,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle, RGBColor};
+
+mod scatter;
+pub use scatter::{labelled_scatter, LabelledPoint, ScatterSeries};
 
 /// Output image format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
