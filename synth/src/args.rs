@@ -42,6 +42,8 @@ pub enum Command {
     Mu(MuArgs),
     /// High-fidelity validation runs (Table 5-1) in the multibody simulator: metrics, histories, figures.
     Validate(ValidateArgs),
+    /// RMC against NFLC through runs 0 to 8: table, Inaccuracy-versus-Consumption map, run-8 figures.
+    Compare(CompareArgs),
 }
 
 #[derive(Debug, Args)]
@@ -372,4 +374,32 @@ pub struct ValidateArgs {
     /// Rigid segments of the flexible launcher.
     #[arg(long, value_name = "N", default_value_t = 20)]
     pub segments: usize,
+}
+
+// ---- synth compare ----------------------------------------------------------
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Gain table of the modal autopilot (`.toml` or `.json`, as `synth rmc` writes it).
+    #[arg(long, value_name = "FILE")]
+    pub gains: PathBuf,
+    /// Output directory.
+    #[arg(long, default_value = "out/compare", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Rigid launcher, one body (the default: the final RMC table diverges from ~40 s on the
+    /// flexible launcher, docs/validation.md, so a flexible comparison compares a failure).
+    #[arg(long, conflicts_with = "flex")]
+    pub rigid: bool,
+    /// Flexible launcher instead: 20 rigid segments, bending on.
+    #[arg(long)]
+    pub flex: bool,
+    /// Seed of the IMU measurement noise (the same seed gives the same table).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+    /// Fly without measurement noise (the true state to the autopilots, as `synth validate`).
+    #[arg(long)]
+    pub no_noise: bool,
+    /// End of the runs, s (they start at 1 s).
+    #[arg(long, value_name = "S", default_value_t = 100.0, allow_negative_numbers = true)]
+    pub t_end: f64,
 }

@@ -12,6 +12,8 @@ pub mod steps;
 pub mod trajectory;
 pub mod validate;
 
+pub mod compare;
+
 use anyhow::Result;
 use models::{DataError, ModelError, Trajectory, Vehicle};
 

@@ -6,37 +6,19 @@
 
 use std::fmt::Write as _;
 
-use analysis::plot::{panels, Format, LineSeries, Panel};
+use analysis::plot::{panels, Format};
 use anyhow::Result;
-use models::sim::LauncherConfig;
 use serde::Serialize;
-use synth::autopilot::Autopilot;
 use synth::gains::GainSchedule;
 use synth::nflc::{Nflc, NflcConfig};
+use synth::sim::campaign::TABLE_HEADER;
+use synth::sim::history::{six_panels, to_csv};
 use synth::sim::scenario::Scenario;
-use synth::sim::{
-    figures_of_merit, indexes, run as fly, FiguresOfMerit, IndexReferences, Indexes, ModalAutopilot, RunSettings,
-    RunStatus, Sample,
-};
+use synth::sim::{fly_campaign, AutopilotPrototype, CampaignSettings, IndexReferences, ModalAutopilot, RunRecord};
 
 use crate::args::{AutopilotKind, Cli, ValidateArgs};
 use crate::commands::{vehicle_and_trajectory, UsageError};
 use crate::output::Staging;
-
-/// CSV columns of run<N>.csv (docs/cli.md).
-pub const COLUMNS: &str =
-    "t_s,theta_err_deg,psi_err_deg,phi_deg,p_deg_s,traj_err_pitch_m,traj_err_yaw_m,alpha_deg,beta_deg,\
-qalpha_kpa_deg,delta_deg,eps_deg,consumption_deg_s";
-
-#[derive(Debug, Serialize)]
-struct RunRecord {
-    scenario: u32,
-    name: String,
-    #[serde(flatten)]
-    status: RunStatus,
-    figures_of_merit: Option<FiguresOfMerit>,
-    indexes: Option<Indexes>,
-}
 
 #[derive(Debug, Serialize)]
 struct MetricsFile {
@@ -99,78 +81,37 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
         let text = std::fs::read_to_string(p).map_err(|e| usage(format!("{}: cannot read: {e}", p.display())))?;
         vec![Scenario::from_toml_str(&text, p)?]
     };
-    let gains = match (&args.gains, args.autopilot) {
+    let autopilot = match (&args.gains, args.autopilot) {
         (Some(p), AutopilotKind::Rmc) => {
             let g = GainSchedule::from_file(p)?;
-            ModalAutopilot::new(g.clone(), tr.clone(), args.rate_hz)?;
-            Some(g)
+            AutopilotPrototype::Rmc(Box::new(ModalAutopilot::new(g, tr.clone(), args.rate_hz)?))
         }
-        _ => None,
+        _ => AutopilotPrototype::Nflc(Box::new(Nflc::new(NflcConfig {
+            rate_hz: args.rate_hz,
+            ..NflcConfig::paper(vehicle.actuator.max_deflection_rad)
+        }))),
     };
     let references = IndexReferences::default();
-    let make_autopilot = || -> Box<dyn Autopilot + Send> {
-        match &gains {
-            Some(g) => Box::new(ModalAutopilot::new(g.clone(), tr.clone(), args.rate_hz).expect("checked above")),
-            None => Box::new(Nflc::new(NflcConfig {
-                rate_hz: args.rate_hz,
-                ..NflcConfig::paper(vehicle.actuator.max_deflection_rad)
-            })),
-        }
-    };
-    let settings_of = |s: &Scenario| RunSettings {
+    let settings = CampaignSettings {
         t_start_s: args.t_start,
         t_end_s: args.t_end,
-        launcher: LauncherConfig {
-            segments: if args.rigid { 1 } else { args.segments },
-            bending_frequency_scale: s.bending_frequency_scale,
-            bending_damping_scale: s.bending_damping_scale,
-            ..LauncherConfig::default()
-        },
-        ..RunSettings::default()
+        rigid: args.rigid,
+        segments: args.segments,
+        noise: None,
     };
-    // the runs in parallel, one per core
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).max(1);
-    let mut results = Vec::new();
-    for chunk in scenarios.chunks(cores) {
-        let out: Vec<_> = std::thread::scope(|sc| {
-            let handles: Vec<_> = chunk
-                .iter()
-                .map(|s| {
-                    let mut ap = make_autopilot();
-                    let settings = settings_of(s);
-                    let (vehicle, tr) = (&vehicle, &tr);
-                    sc.spawn(move || fly(vehicle, tr, s.environment(), ap.as_mut(), &settings))
-                })
-                .collect();
-            handles.into_iter().map(|h| h.join().expect("run thread")).collect()
-        });
-        results.extend(out);
-    }
+    let records =
+        fly_campaign(&vehicle, &tr, &[autopilot], &scenarios, &settings, &references)?.pop().expect("one autopilot");
     let mut stage = Staging::new(&args.out)?;
-    let mut records = Vec::new();
-    for (s, res) in scenarios.iter().zip(results) {
-        let res = res?;
-        let fom = figures_of_merit(&res.history);
-        let (fom, idx) = match (&res.status, fom) {
-            (RunStatus::Ok, Some(f)) => (Some(f), Some(indexes(&f, &references))),
-            _ => (None, None),
-        };
-        let stem = format!("run{}", s.id);
-        stage.write(&format!("{stem}.csv"), to_csv(&res.history).as_bytes())?;
-        if res.history.len() >= 2 {
-            let title = format!("Run {}: {} ({})", s.id, s.name, if args.rigid { "rigid" } else { "flexible" });
+    for r in &records {
+        let stem = format!("run{}", r.scenario);
+        stage.write(&format!("{stem}.csv"), to_csv(&r.history).as_bytes())?;
+        if r.history.len() >= 2 {
+            let title = format!("Run {}: {} ({})", r.scenario, r.name, if args.rigid { "rigid" } else { "flexible" });
             for (ext, format) in [("png", Format::Png), ("svg", Format::Svg)] {
                 let p = stage.path(&format!("{stem}.{ext}"));
-                panels(&p, format, &title, 3, 2, &figure(&res.history))?;
+                panels(&p, format, &title, 3, 2, &six_panels(&r.history))?;
             }
         }
-        records.push(RunRecord {
-            scenario: s.id,
-            name: s.name.clone(),
-            status: res.status,
-            figures_of_merit: fom,
-            indexes: idx,
-        });
     }
     let metrics = MetricsFile {
         autopilot: match args.autopilot {
@@ -178,7 +119,7 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
             AutopilotKind::Nflc => "nflc".into(),
         },
         rigid: args.rigid,
-        segments: if args.rigid { 1 } else { args.segments },
+        segments: settings.segments_flown(),
         rate_hz: args.rate_hz,
         t_start_s: args.t_start,
         t_end_s: args.t_end,
@@ -197,91 +138,9 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
 }
 
 fn markdown(runs: &[RunRecord]) -> String {
-    let mut s = String::from(
-        "| run | scenario | status | max TVC deg | consumption deg s | max ang err deg | final ang err deg | final traj err m | max q·α kPa deg | Consumption | Inaccuracy |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
+    let mut s = format!("| run | scenario | {TABLE_HEADER} |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in runs {
-        match (&r.status, &r.figures_of_merit, &r.indexes) {
-            (RunStatus::Ok, Some(f), Some(i)) => {
-                let _ = writeln!(
-                    s,
-                    "| {} | {} | ok | {:.3} | {:.2} | {:.3} | {:.4} | {:.1} | {:.2} | {:.3} | {:.3} |",
-                    r.scenario,
-                    r.name,
-                    f.max_deflection_deg,
-                    f.consumption_deg_s,
-                    f.max_angular_error_deg,
-                    f.final_angular_error_deg,
-                    f.final_trajectory_error_m,
-                    f.max_qalpha_kpa_deg,
-                    i.consumption,
-                    i.inaccuracy
-                );
-            }
-            (RunStatus::Failed { t_s, reason }, ..) => {
-                let _ = writeln!(s, "| {} | {} | failed at {t_s:.2} s: {reason} | | | | | | | | |", r.scenario, r.name);
-            }
-            _ => {
-                let _ = writeln!(s, "| {} | {} | no samples | | | | | | | | |", r.scenario, r.name);
-            }
-        }
+        let _ = writeln!(s, "| {} | {} | {} |", r.scenario, r.name, r.table_cells());
     }
     s
-}
-
-fn to_csv(h: &[Sample]) -> String {
-    let mut s = String::from(COLUMNS);
-    s.push('\n');
-    for x in h {
-        let _ = writeln!(
-            s,
-            "{:.3},{:.6},{:.6},{:.4},{:.5},{:.3},{:.3},{:.5},{:.5},{:.4},{:.6},{:.6},{:.5}",
-            x.t_s,
-            x.theta_err_deg,
-            x.psi_err_deg,
-            x.phi_deg,
-            x.p_deg_s,
-            x.traj_err_pitch_m,
-            x.traj_err_yaw_m,
-            x.alpha_deg,
-            x.beta_deg,
-            x.qalpha_kpa_deg,
-            x.delta_deg,
-            x.eps_deg,
-            x.consumption_deg_s
-        );
-    }
-    s
-}
-
-/// The six panels of Figure 4-19.
-fn figure(h: &[Sample]) -> Vec<Panel> {
-    let t: Vec<f64> = h.iter().map(|s| s.t_s).collect();
-    let series = |label: &str, f: &dyn Fn(&Sample) -> f64| LineSeries {
-        label: label.into(),
-        x: t.clone(),
-        y: h.iter().map(f).collect(),
-    };
-    let panel = |title: &str, y_label: &str, series: Vec<LineSeries>| Panel {
-        title: title.into(),
-        x_label: "Time [s]".into(),
-        y_label: y_label.into(),
-        series,
-    };
-    vec![
-        panel(
-            "LV angular error",
-            "deg",
-            vec![series("pitch", &|s| s.theta_err_deg), series("yaw", &|s| s.psi_err_deg)],
-        ),
-        panel(
-            "LV trajectory error",
-            "m",
-            vec![series("pitch plane", &|s| s.traj_err_pitch_m), series("yaw (Y_I)", &|s| s.traj_err_yaw_m)],
-        ),
-        panel("Angle of attack", "deg", vec![series("alpha", &|s| s.alpha_deg), series("beta", &|s| s.beta_deg)]),
-        panel("q·alpha", "kPa deg", vec![series("q alpha", &|s| s.qalpha_kpa_deg)]),
-        panel("TVC deflection", "deg", vec![series("delta", &|s| s.delta_deg), series("eps", &|s| s.eps_deg)]),
-        panel("TVC consumption", "deg s", vec![series("int |delta|+|eps|", &|s| s.consumption_deg_s)]),
-    ]
 }

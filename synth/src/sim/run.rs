@@ -3,6 +3,8 @@
 //! (zero-order hold), the multibody launcher integrated by RK4 at 2 kHz.
 //! A run stops as failed (time and cause) when the attitude error exceeds
 //! the bound, a state is not finite, or the autopilot refuses a command.
+//! With `measurement_noise` set, the autopilot reads noisy measurements
+//! (`imu_noise`); the history records the true state.
 
 use models::multibody::Rk4;
 use models::sim::{Environment, Flight, Launcher, LauncherConfig};
@@ -10,6 +12,7 @@ use models::{Trajectory, Vehicle};
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use super::imu_noise::{MeasurementNoise, NoiseSource};
 use crate::autopilot::{Autopilot, Measurements, PlantSnapshot, Reference};
 
 /// Settings of a run.
@@ -23,6 +26,8 @@ pub struct RunSettings {
     pub launcher: LauncherConfig,
     /// History sample interval, s.
     pub record_every_s: f64,
+    /// Noise on what the flight software reads (none: the true state).
+    pub measurement_noise: Option<MeasurementNoise>,
 }
 
 impl Default for RunSettings {
@@ -34,6 +39,7 @@ impl Default for RunSettings {
             max_error_rad: 20f64.to_radians(),
             launcher: LauncherConfig::default(),
             record_every_s: 0.02,
+            measurement_noise: None,
         }
     }
 }
@@ -92,6 +98,7 @@ pub fn run(
     let per_sample = ((1.0 / autopilot.rate_hz()) / h).round().max(1.0) as usize;
     let per_record = (settings.record_every_s / h).round().max(1.0) as usize;
     autopilot.reset();
+    let mut noise = settings.measurement_noise.map(|n| NoiseSource::new(&n, autopilot.rate_hz()));
     let mut history = Vec::new();
     let mut consumption = 0.0;
     let fail = |history, t_s: f64, reason: String| Ok(RunResult { history, status: RunStatus::Failed { t_s, reason } });
@@ -119,7 +126,7 @@ pub fn run(
                 );
             }
             if sample_now {
-                let m = Measurements {
+                let mut m = Measurements {
                     t_s: t,
                     p_rad_s: imu.rate_rad_s[0],
                     q_rad_s: imu.rate_rad_s[1],
@@ -130,6 +137,9 @@ pub fn run(
                     v_m_s: imu.velocity_b_m_s[1],
                     w_m_s: imu.velocity_b_m_s[2],
                 };
+                if let Some(n) = noise.as_mut() {
+                    n.corrupt(&mut m);
+                }
                 let r = Reference { theta_rad: s.theta0_rad, theta_rate_rad_s: s.q0_rad_s, ..Reference::default() };
                 let mp = vehicle.mass_properties(t.min(vehicle.time_range_s().1));
                 let plant = PlantSnapshot {

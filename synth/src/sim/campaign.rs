@@ -1,0 +1,191 @@
+//! A validation campaign: a list of scenarios flown with one or more
+//! autopilots in the multibody simulator, each run measured by its figures
+//! of merit and the indexes of Eq. 5-1. Shared by `synth validate` and
+//! `synth compare`.
+//!
+//! The runs are independent: they are spread over the cores by a work
+//! queue and the records put back in the order of the jobs, so the result
+//! does not depend on the number of threads or on their timing. A noisy
+//! run's seed is derived from the campaign seed and the scenario only, so
+//! every autopilot meets the same noise sequence in a scenario (common
+//! random numbers: the comparison sees the autopilots' difference, not the
+//! draws').
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use models::sim::{LauncherConfig, SimError};
+use models::{Trajectory, Vehicle};
+use serde::Serialize;
+
+use super::imu_noise::MeasurementNoise;
+use super::metrics::{figures_of_merit, indexes, FiguresOfMerit, IndexReferences, Indexes};
+use super::run::{run, RunSettings, RunStatus, Sample};
+use super::scenario::Scenario;
+use super::splitmix64::derive_seed;
+use super::ModalAutopilot;
+use crate::autopilot::Autopilot;
+use crate::nflc::Nflc;
+
+/// An autopilot ready to fly: every run gets a fresh copy.
+#[derive(Debug, Clone)]
+pub enum AutopilotPrototype {
+    /// Robust modal control: the flight software of a gain table.
+    Rmc(Box<ModalAutopilot>),
+    /// The feedback-linearising law of section 4.1.
+    Nflc(Box<Nflc>),
+}
+
+impl AutopilotPrototype {
+    /// `rmc` or `nflc`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            AutopilotPrototype::Rmc(_) => "rmc",
+            AutopilotPrototype::Nflc(_) => "nflc",
+        }
+    }
+
+    fn instance(&self) -> Box<dyn Autopilot + Send> {
+        match self {
+            AutopilotPrototype::Rmc(a) => a.clone(),
+            AutopilotPrototype::Nflc(a) => a.clone(),
+        }
+    }
+}
+
+/// What every run of a campaign shares.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CampaignSettings {
+    pub t_start_s: f64,
+    pub t_end_s: f64,
+    /// One rigid body when true; else `segments` rigid segments with bending.
+    pub rigid: bool,
+    pub segments: usize,
+    /// Noise levels and the campaign seed (each run's seed derived from it).
+    pub noise: Option<MeasurementNoise>,
+}
+
+impl CampaignSettings {
+    /// The launcher's segments as flown.
+    pub fn segments_flown(&self) -> usize {
+        if self.rigid {
+            1
+        } else {
+            self.segments
+        }
+    }
+
+    /// The settings of the run of scenario `s`.
+    pub fn run_settings(&self, s: &Scenario) -> RunSettings {
+        RunSettings {
+            t_start_s: self.t_start_s,
+            t_end_s: self.t_end_s,
+            launcher: LauncherConfig {
+                segments: self.segments_flown(),
+                bending_frequency_scale: s.bending_frequency_scale,
+                bending_damping_scale: s.bending_damping_scale,
+                ..LauncherConfig::default()
+            },
+            measurement_noise: self
+                .noise
+                .map(|n| MeasurementNoise { seed: derive_seed(n.seed, &[u64::from(s.id)]), ..n }),
+            ..RunSettings::default()
+        }
+    }
+}
+
+/// One run: how it ended, its figures of merit and indexes (none for a
+/// failed run: a diverged run has no meaningful figures), its history.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunRecord {
+    pub scenario: u32,
+    pub name: String,
+    #[serde(flatten)]
+    pub status: RunStatus,
+    pub figures_of_merit: Option<FiguresOfMerit>,
+    pub indexes: Option<Indexes>,
+    #[serde(skip)]
+    pub history: Vec<Sample>,
+}
+
+/// Fly every scenario with every autopilot: `result[a][s]` is the run of
+/// scenario `s` with autopilot `a`.
+pub fn fly_campaign(
+    vehicle: &Vehicle,
+    nominal: &Trajectory,
+    autopilots: &[AutopilotPrototype],
+    scenarios: &[Scenario],
+    settings: &CampaignSettings,
+    references: &IndexReferences,
+) -> Result<Vec<Vec<RunRecord>>, SimError> {
+    let jobs: Vec<(usize, usize)> =
+        (0..autopilots.len()).flat_map(|a| (0..scenarios.len()).map(move |s| (a, s))).collect();
+    let slots: Vec<Mutex<Option<Result<RunRecord, SimError>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).clamp(1, jobs.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| loop {
+                let j = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&(a, s)) = jobs.get(j) else { break };
+                let record = fly_one(vehicle, nominal, &autopilots[a], &scenarios[s], settings, references);
+                *slots[j].lock().expect("no panic while holding the slot") = Some(record);
+            });
+        }
+    });
+    let mut out: Vec<Vec<RunRecord>> = autopilots.iter().map(|_| Vec::with_capacity(scenarios.len())).collect();
+    for (&(a, _), slot) in jobs.iter().zip(slots) {
+        out[a].push(slot.into_inner().expect("slot").expect("every job ran")?);
+    }
+    Ok(out)
+}
+
+fn fly_one(
+    vehicle: &Vehicle,
+    nominal: &Trajectory,
+    autopilot: &AutopilotPrototype,
+    scenario: &Scenario,
+    settings: &CampaignSettings,
+    references: &IndexReferences,
+) -> Result<RunRecord, SimError> {
+    let mut ap = autopilot.instance();
+    let res = run(vehicle, nominal, scenario.environment(), ap.as_mut(), &settings.run_settings(scenario))?;
+    let (fom, idx) = match (&res.status, figures_of_merit(&res.history)) {
+        (RunStatus::Ok, Some(f)) => (Some(f), Some(indexes(&f, references))),
+        _ => (None, None),
+    };
+    Ok(RunRecord {
+        scenario: scenario.id,
+        name: scenario.name.clone(),
+        status: res.status,
+        figures_of_merit: fom,
+        indexes: idx,
+        history: res.history,
+    })
+}
+
+/// Header of the measured columns of [`RunRecord::table_cells`].
+pub const TABLE_HEADER: &str = "status | max TVC deg | consumption deg s | max ang err deg | final ang err deg | \
+final traj err m | max q·α kPa deg | Consumption | Inaccuracy";
+
+impl RunRecord {
+    /// The measured cells of a markdown table row (columns of
+    /// [`TABLE_HEADER`]); a failed run gives its time and cause.
+    pub fn table_cells(&self) -> String {
+        match (&self.status, &self.figures_of_merit, &self.indexes) {
+            (RunStatus::Ok, Some(f), Some(i)) => format!(
+                "ok | {:.3} | {:.2} | {:.3} | {:.4} | {:.1} | {:.2} | {:.3} | {:.3}",
+                f.max_deflection_deg,
+                f.consumption_deg_s,
+                f.max_angular_error_deg,
+                f.final_angular_error_deg,
+                f.final_trajectory_error_m,
+                f.max_qalpha_kpa_deg,
+                i.consumption,
+                i.inaccuracy
+            ),
+            (RunStatus::Failed { t_s, reason }, ..) => format!("failed at {t_s:.2} s: {reason} | | | | | | | |"),
+            _ => "no samples | | | | | | | |".into(),
+        }
+    }
+}
