@@ -1108,3 +1108,169 @@ fn validate_bad_scenario_exits_2_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+// ---- synth compare -----------------------------------------------------------
+
+/// `synth compare` over 1 to 6 s (the full 100 s is a release-build run,
+/// docs/results.md; this takes ~10 s in a debug build) into `out`.
+fn compare(out: &Path, extra: &[&str]) -> Output {
+    let table = final_table();
+    let mut args = vec!["compare", "--gains", table.to_str().unwrap(), "--t-end", "6", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    synth(&args)
+}
+
+/// Every file written; the table has the 9 runs × 2 autopilots; the JSON
+/// has the same runs and the IvC map equals the records' indexes; the SVGs
+/// are well-formed XML; the same seed gives byte-identical compare.json,
+/// another seed other numbers, and without noise the records are those of
+/// `synth validate` (the campaign code is shared).
+#[test]
+fn compare_writes_table_map_and_figures_reproducibly() {
+    let out = tmp("compare-a");
+    let o = compare(&out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "compare.md",
+        "compare.json",
+        "ivc_map.png",
+        "ivc_map.svg",
+        "run8_rmc.png",
+        "run8_rmc.svg",
+        "run8_nflc.png",
+        "run8_nflc.svg",
+    ] {
+        assert!(std::fs::metadata(out.join(f)).map(|m| m.len() > 0).unwrap_or(false), "{f}");
+    }
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    let rows: Vec<Vec<String>> = md
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| run"))
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    assert_eq!(rows.len(), 18, "{md}");
+    for run in 0..9 {
+        for ap in ["RMC", "NFLC"] {
+            let n = rows.iter().filter(|r| r[0] == run.to_string() && r[2] == ap).count();
+            assert_eq!(n, 1, "run {run} {ap}: {md}");
+        }
+    }
+    assert!(rows.iter().all(|r| r.len() == 12), "{md}");
+
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(json["plant"], "rigid");
+    assert_eq!(json["measurement_noise"]["seed"], 1);
+    let aps = json["autopilots"].as_array().unwrap();
+    assert_eq!(aps.iter().map(|a| a["autopilot"].as_str().unwrap()).collect::<Vec<_>>(), ["rmc", "nflc"]);
+    for (a, map) in aps.iter().zip(json["ivc_map"].as_array().unwrap()) {
+        let runs = a["runs"].as_array().unwrap();
+        assert_eq!(runs.len(), 9);
+        let points = map["points"].as_array().unwrap();
+        let flown: Vec<_> = runs.iter().filter(|r| r["status"] == "ok").collect();
+        assert_eq!(points.len(), flown.len());
+        for (p, r) in points.iter().zip(flown) {
+            assert_eq!(p["run"], r["scenario"]);
+            assert_eq!(p["consumption"], r["indexes"]["consumption"]);
+            assert_eq!(p["inaccuracy"], r["indexes"]["inaccuracy"]);
+        }
+    }
+    for f in ["ivc_map.svg", "run8_rmc.svg", "run8_nflc.svg"] {
+        assert_well_formed_svg(&std::fs::read_to_string(out.join(f)).unwrap(), f);
+    }
+    let svg = std::fs::read_to_string(out.join("ivc_map.svg")).unwrap();
+    for t in ["RMC", "NFLC", "Consumption", "Inaccuracy"] {
+        assert!(svg.lines().any(|l| l.trim() == t), "ivc_map.svg lacks the text {t}");
+    }
+
+    // the same seed: the same bytes; another seed: other numbers
+    let again = tmp("compare-b");
+    assert!(compare(&again, &[]).status.success());
+    assert_eq!(std::fs::read(out.join("compare.json")).unwrap(), std::fs::read(again.join("compare.json")).unwrap());
+    let other = tmp("compare-c");
+    assert!(compare(&other, &["--seed", "2"]).status.success());
+    let o2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(other.join("compare.json")).unwrap()).unwrap();
+    let consumption = |v: &serde_json::Value, a: usize, r: usize| {
+        v["autopilots"][a]["runs"][r]["figures_of_merit"]["consumption_deg_s"].as_f64().unwrap()
+    };
+    for a in 0..2 {
+        for r in 0..9 {
+            assert_ne!(consumption(&json, a, r), consumption(&o2, a, r), "autopilot {a} run {r}");
+        }
+    }
+
+    // without noise: what `synth validate` measures, run for run
+    let quiet = tmp("compare-quiet");
+    assert!(compare(&quiet, &["--no-noise"]).status.success());
+    let q: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(quiet.join("compare.json")).unwrap()).unwrap();
+    assert!(q["measurement_noise"].is_null());
+    let v = tmp("compare-validate");
+    let o = synth(&[
+        "validate",
+        "--gains",
+        final_table().to_str().unwrap(),
+        "--all",
+        "--rigid",
+        "--t-end",
+        "6",
+        "--out",
+        v.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(v.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(q["autopilots"][0]["runs"], m["runs"]);
+    assert_ne!(json["autopilots"][0]["runs"], m["runs"], "the noise changes the numbers");
+}
+
+/// Elements balanced and properly nested, one root `<svg>`, attributes
+/// quoted: the well-formedness a parser needs (no XML crate in the tree).
+fn assert_well_formed_svg(svg: &str, name: &str) {
+    let mut stack: Vec<String> = Vec::new();
+    let mut roots = 0;
+    let mut rest = svg;
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i + 1..];
+        let end = rest.find('>').unwrap_or_else(|| panic!("{name}: unclosed tag"));
+        let tag = &rest[..end];
+        rest = &rest[end + 1..];
+        if tag.starts_with('?') || tag.starts_with('!') {
+            continue;
+        }
+        assert_eq!(tag.matches('"').count() % 2, 0, "{name}: unbalanced quotes in <{tag}>");
+        if let Some(closing) = tag.strip_prefix('/') {
+            let open = stack.pop().unwrap_or_else(|| panic!("{name}: </{closing}> closes nothing"));
+            assert_eq!(open, closing.trim(), "{name}: </{closing}> closes <{open}>");
+        } else {
+            let elem = tag.split_whitespace().next().unwrap_or("").trim_end_matches('/').to_string();
+            if stack.is_empty() {
+                roots += 1;
+                assert_eq!(elem, "svg", "{name}: root element");
+            }
+            if !tag.ends_with('/') {
+                stack.push(elem);
+            }
+        }
+    }
+    assert!(stack.is_empty(), "{name}: unclosed {stack:?}");
+    assert_eq!(roots, 1, "{name}");
+}
+
+/// A bad --t-end or a missing gain table exits 2, names the value or the
+/// file, and writes nothing.
+#[test]
+fn compare_bad_input_exits_2_and_writes_nothing() {
+    let out = tmp("compare-bad");
+    let table = final_table().to_str().unwrap();
+    let o = synth(&["compare", "--gains", table, "--t-end", "500", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--t-end 500"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = synth(&["compare", "--gains", "/nonexistent/x.gains.toml", "--t-end", "6", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("/nonexistent/x.gains.toml"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = synth(&["compare", "--gains", "g.toml", "--rigid", "--flex"]);
+    assert_eq!(o.status.code(), Some(2));
+}
