@@ -189,3 +189,38 @@ impl RunRecord {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run's noise seed depends on the campaign seed and the scenario
+    /// only (the same for every autopilot, different between runs); the
+    /// launcher is one body when rigid and carries the scenario's bending.
+    #[test]
+    fn sim_campaign_run_settings_key_the_noise_by_run() {
+        let all = Scenario::all_bundled().unwrap();
+        let settings = |seed, rigid| CampaignSettings {
+            t_start_s: 1.0,
+            t_end_s: 2.0,
+            rigid,
+            segments: 20,
+            noise: Some(MeasurementNoise::tactical(seed)),
+        };
+        let seeds = |c: &CampaignSettings| -> Vec<u64> {
+            all.iter().map(|s| c.run_settings(s).measurement_noise.unwrap().seed).collect()
+        };
+        let a = seeds(&settings(5, true));
+        assert_eq!(a, seeds(&settings(5, false)));
+        let mut distinct = a.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(distinct.len(), all.len());
+        assert!(a.iter().zip(seeds(&settings(6, true))).all(|(x, y)| *x != y));
+        assert_eq!(settings(5, true).run_settings(&all[2]).launcher.segments, 1);
+        let flex = settings(5, false).run_settings(&all[2]);
+        assert_eq!((flex.launcher.segments, flex.launcher.bending_frequency_scale), (20, 0.85));
+        let quiet = CampaignSettings { noise: None, ..settings(5, true) };
+        assert!(quiet.run_settings(&all[0]).measurement_noise.is_none());
+    }
+}
