@@ -44,6 +44,8 @@ pub enum Command {
     Validate(ValidateArgs),
     /// RMC against NFLC through runs 0 to 8: table, Inaccuracy-versus-Consumption map, run-8 figures.
     Compare(CompareArgs),
+    /// Combine the montecarlo.json files of a sharded Monte Carlo campaign into the whole campaign's.
+    Merge(MergeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -374,6 +376,33 @@ pub struct ValidateArgs {
     /// Rigid segments of the flexible launcher.
     #[arg(long, value_name = "N", default_value_t = 20)]
     pub segments: usize,
+    /// Monte Carlo: N dispersed runs with IMU noise, on all cores; montecarlo.json and the statistics
+    /// (mean, 3σ, worst with its run's seed, failures) instead of the bundled scenarios.
+    #[arg(long, value_name = "N", conflicts_with_all = ["all", "scenario", "scenario_file", "replay"])]
+    pub monte_carlo: Option<usize>,
+    /// Seed of the Monte Carlo campaign (the same seed gives the same runs).
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Fly shard K of M of the Monte Carlo campaign (runs i with i mod M = K − 1), for an array job;
+    /// `synth merge` combines the shards' montecarlo.json.
+    #[arg(long, value_name = "K/M", requires = "monte_carlo")]
+    pub shard: Option<String>,
+    /// Fly one dispersed Monte Carlo run again from its seed (a `seed` of montecarlo.json), with its
+    /// history and figure.
+    #[arg(long, value_name = "SEED", conflicts_with_all = ["all", "scenario", "scenario_file"])]
+    pub replay: Option<u64>,
+}
+
+// ---- synth merge ------------------------------------------------------------
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shards' montecarlo.json files (or the directories holding them).
+    #[arg(required = true, value_name = "FILE")]
+    pub shards: Vec<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "out/montecarlo", value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 // ---- synth compare ----------------------------------------------------------

@@ -32,6 +32,7 @@ fn main() -> ExitCode {
         Command::Mu(a) => commands::mu::run_mu(&cli, a),
         Command::Validate(a) => commands::validate::run(&cli, a),
         Command::Compare(a) => commands::compare::run(&cli, a),
+        Command::Merge(a) => commands::merge::run(&cli, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1274,3 +1274,107 @@ fn compare_bad_input_exits_2_and_writes_nothing() {
     let o = synth(&["compare", "--gains", "g.toml", "--rigid", "--flex"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+// ---- synth validate --monte-carlo, synth merge --------------------------------
+
+fn monte_carlo(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "validate",
+        "--gains",
+        final_table().to_str().unwrap(),
+        "--rigid",
+        "--t-start",
+        "1",
+        "--t-end",
+        "4",
+        "--monte-carlo",
+        "5",
+        "--seed",
+        "11",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    synth(&args)
+}
+
+/// A campaign split into shards and merged gives the bytes of the campaign flown whole; a run
+/// replayed from its seed gives its figures again; the statistics are those of the runs.
+#[test]
+fn monte_carlo_shards_merge_to_the_whole_campaign_and_runs_replay() {
+    let whole = tmp("mc-whole");
+    let o = monte_carlo(&whole, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let whole_json = std::fs::read_to_string(whole.join("montecarlo.json")).unwrap();
+    let md = std::fs::read_to_string(whole.join("montecarlo.md")).unwrap();
+    assert!(md.starts_with("5 runs, 5 flown, 0 failed"), "{md}");
+    let (s1, s2) = (tmp("mc-shard1"), tmp("mc-shard2"));
+    for (dir, shard) in [(&s1, "1/2"), (&s2, "2/2")] {
+        let o = monte_carlo(dir, &["--shard", shard]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(!dir.join("montecarlo.md").exists(), "a shard has no statistics");
+    }
+    let merged = tmp("mc-merged");
+    let o = synth(&["merge", s2.to_str().unwrap(), s1.join("montecarlo.json").to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(merged.join("montecarlo.json")).unwrap(), whole_json);
+    assert_eq!(std::fs::read_to_string(merged.join("montecarlo.md")).unwrap(), md);
+
+    let v: serde_json::Value = serde_json::from_str(&whole_json).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 5);
+    // Mean of the maximum deflection, recomputed from the runs.
+    let tvc: Vec<f64> = runs.iter().map(|r| r["figures_of_merit"]["max_deflection_deg"].as_f64().unwrap()).collect();
+    let stat = &v["statistics"]["figures"][0];
+    assert_eq!(stat["figure"], "max TVC deg");
+    let mean = tvc.iter().sum::<f64>() / 5.0;
+    assert!((stat["mean"].as_f64().unwrap() - mean).abs() <= 1e-12 * mean);
+    let worst = tvc.iter().cloned().fold(f64::MIN, f64::max);
+    assert_eq!(stat["worst"].as_f64().unwrap(), worst);
+    // The dispersions differ between runs.
+    let aero: Vec<f64> = runs.iter().map(|r| r["scenario"]["aero_scale"].as_f64().unwrap()).collect();
+    assert!(aero.windows(2).all(|w| w[0] != w[1]), "{aero:?}");
+
+    // The worst run again, from its seed alone.
+    let seed = stat["worst_seed"].as_u64().unwrap().to_string();
+    let replay = tmp("mc-replay");
+    let o = synth(&[
+        "validate", "--gains", final_table().to_str().unwrap(), "--rigid", "--t-start", "1", "--t-end", "4",
+        "--replay", &seed, "--out", replay.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(replay.join("metrics.json")).unwrap()).unwrap();
+    let index = stat["worst_index"].as_u64().unwrap() as usize;
+    assert_eq!(m["runs"][0]["figures_of_merit"], runs[index]["figures_of_merit"]);
+    assert!(replay.join("run0.csv").exists());
+}
+
+#[test]
+fn monte_carlo_bad_input_exits_2_and_writes_nothing() {
+    let out = tmp("mc-bad");
+    for (extra, says) in [
+        (vec!["--shard", "3/2"], "--shard 3/2"),
+        (vec!["--shard", "1/9"], "more shards than the 5 runs"),
+    ] {
+        let o = monte_carlo(&out, &extra);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
+    let o = synth(&["validate", "--rigid", "--monte-carlo", "0", "--autopilot", "nflc", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--monte-carlo 0"), "{}", stderr(&o));
+    // One shard of two: the merge names the missing run and its shard.
+    let shard = tmp("mc-bad-shard");
+    let o = monte_carlo(&shard, &["--shard", "1/2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = synth(&["merge", shard.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("2 of 5 runs missing, the first is run 1 (shard 2/2"), "{}", stderr(&o));
+    // The same shard twice.
+    let o = synth(&["merge", shard.to_str().unwrap(), shard.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("appears twice"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

@@ -81,6 +81,7 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
         rigid: !args.flex,
         segments: FLEX_SEGMENTS,
         noise: (!args.no_noise).then(|| MeasurementNoise::tactical(args.seed)),
+        keep_history: true,
     };
     let references = IndexReferences::default();
     let flown = fly_campaign(&vehicle, &tr, &autopilots, &scenarios, &settings, &references)?;

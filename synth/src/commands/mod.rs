@@ -13,6 +13,7 @@ pub mod trajectory;
 pub mod validate;
 
 pub mod compare;
+pub mod merge;
 
 use anyhow::Result;
 use models::{DataError, ModelError, Trajectory, Vehicle};

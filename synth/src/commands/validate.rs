@@ -14,7 +14,17 @@ use synth::nflc::{Nflc, NflcConfig};
 use synth::sim::campaign::TABLE_HEADER;
 use synth::sim::history::{six_panels, to_csv};
 use synth::sim::scenario::Scenario;
-use synth::sim::{fly_campaign, AutopilotPrototype, CampaignSettings, IndexReferences, ModalAutopilot, RunRecord};
+use synth::sim::monte_carlo::{
+    dispersed_scenario, markdown as monte_carlo_markdown, run_seed, CampaignId, Dispersions, MonteCarloFile,
+    MonteCarloRun, Shard,
+};
+use synth::sim::{
+    fly_campaign_with_progress, AutopilotPrototype, CampaignSettings, IndexReferences, MeasurementNoise,
+    ModalAutopilot, RunRecord,
+};
+use synth::progress::Progress;
+use models::{Trajectory, Vehicle};
+use std::sync::Mutex;
 
 use crate::args::{AutopilotKind, Cli, ValidateArgs};
 use crate::commands::{vehicle_and_trajectory, UsageError};
@@ -59,8 +69,25 @@ fn validate(args: &ValidateArgs, range: (f64, f64)) -> Result<()> {
     if !(1..=400).contains(&args.segments) {
         return Err(usage(format!("--segments {}: must be 1 to 400", args.segments)));
     }
-    if args.scenario.is_none() && !args.all && args.scenario_file.is_none() {
-        return Err(usage("give --scenario N, --scenario-file FILE or --all".into()));
+    if args.scenario.is_none()
+        && !args.all
+        && args.scenario_file.is_none()
+        && args.monte_carlo.is_none()
+        && args.replay.is_none()
+    {
+        return Err(usage("give --scenario N, --scenario-file FILE, --all, --monte-carlo N or --replay SEED".into()));
+    }
+    if let Some(n) = args.monte_carlo {
+        if !(1..=1_000_000).contains(&n) {
+            return Err(usage(format!("--monte-carlo {n}: must be 1 to 1000000 runs")));
+        }
+    }
+    if let Some(s) = &args.shard {
+        let shard = Shard::parse(s).map_err(usage)?;
+        let n = args.monte_carlo.expect("clap: --shard requires --monte-carlo");
+        if shard.m > n {
+            return Err(usage(format!("--shard {s}: more shards than the {n} runs")));
+        }
     }
     if args.autopilot == AutopilotKind::Rmc && args.gains.is_none() {
         return Err(usage("--autopilot rmc needs --gains FILE".into()));
@@ -68,39 +95,62 @@ fn validate(args: &ValidateArgs, range: (f64, f64)) -> Result<()> {
     Ok(())
 }
 
+/// The autopilot of the runs, and for `rmc` the identity of its gain table.
+fn autopilot(args: &ValidateArgs, vehicle: &Vehicle, tr: &Trajectory) -> Result<(AutopilotPrototype, Option<String>)> {
+    Ok(match (&args.gains, args.autopilot) {
+        (Some(p), AutopilotKind::Rmc) => {
+            let g = GainSchedule::from_file(p)?;
+            let id = format!(
+                "{} (design {}, vehicle {})",
+                g.name, g.provenance.design_hash, g.provenance.vehicle_hash
+            );
+            (AutopilotPrototype::Rmc(Box::new(ModalAutopilot::new(g, tr.clone(), args.rate_hz)?)), Some(id))
+        }
+        _ => (
+            AutopilotPrototype::Nflc(Box::new(Nflc::new(NflcConfig {
+                rate_hz: args.rate_hz,
+                ..NflcConfig::paper(vehicle.actuator.max_deflection_rad)
+            }))),
+            None,
+        ),
+    })
+}
+
 pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
     let (vehicle, tr) = vehicle_and_trajectory(cli)?;
     validate(args, vehicle.time_range_s())?;
+    if let Some(n) = args.monte_carlo {
+        return monte_carlo(args, n, &vehicle, &tr);
+    }
     // every input checked before any simulation
     let scenarios: Vec<Scenario> = if args.all {
         Scenario::all_bundled()?
     } else if let Some(n) = args.scenario {
         vec![Scenario::bundled(n).map_err(|e| usage(e.to_string()))?]
+    } else if let Some(seed) = args.replay {
+        vec![Scenario { name: format!("dispersed run, seed {seed}"), ..dispersed_scenario(&Dispersions::default(), 0, seed) }]
     } else {
         let p = args.scenario_file.as_ref().expect("checked");
         let text = std::fs::read_to_string(p).map_err(|e| usage(format!("{}: cannot read: {e}", p.display())))?;
         vec![Scenario::from_toml_str(&text, p)?]
     };
-    let autopilot = match (&args.gains, args.autopilot) {
-        (Some(p), AutopilotKind::Rmc) => {
-            let g = GainSchedule::from_file(p)?;
-            AutopilotPrototype::Rmc(Box::new(ModalAutopilot::new(g, tr.clone(), args.rate_hz)?))
-        }
-        _ => AutopilotPrototype::Nflc(Box::new(Nflc::new(NflcConfig {
-            rate_hz: args.rate_hz,
-            ..NflcConfig::paper(vehicle.actuator.max_deflection_rad)
-        }))),
-    };
+    let (autopilot, _) = autopilot(args, &vehicle, &tr)?;
     let references = IndexReferences::default();
     let settings = CampaignSettings {
         t_start_s: args.t_start,
         t_end_s: args.t_end,
         rigid: args.rigid,
         segments: args.segments,
-        noise: None,
+        // A replayed Monte Carlo run flies with its noise (its scenario carries the noise seed).
+        noise: args.replay.map(MeasurementNoise::tactical),
+        keep_history: true,
     };
-    let records =
-        fly_campaign(&vehicle, &tr, &[autopilot], &scenarios, &settings, &references)?.pop().expect("one autopilot");
+    let progress = Mutex::new(Progress::new("validate", scenarios.len()));
+    let records = fly_campaign_with_progress(&vehicle, &tr, &[autopilot], &scenarios, &settings, &references, &|| {
+        progress.lock().expect("progress").tick()
+    })?
+    .pop()
+    .expect("one autopilot");
     let mut stage = Staging::new(&args.out)?;
     for r in &records {
         let stem = format!("run{}", r.scenario);
@@ -143,4 +193,76 @@ fn markdown(runs: &[RunRecord]) -> String {
         let _ = writeln!(s, "| {} | {} | {} |", r.scenario, r.name, r.table_cells());
     }
     s
+}
+
+/// `--monte-carlo N [--shard K/M]`: the dispersed runs of the campaign (or of its shard), with
+/// IMU noise; montecarlo.json, and for a whole campaign montecarlo.md with the statistics.
+fn monte_carlo(args: &ValidateArgs, runs: usize, vehicle: &Vehicle, tr: &Trajectory) -> Result<()> {
+    let shard = args.shard.as_deref().map(Shard::parse).transpose().map_err(usage)?;
+    let dispersions = Dispersions::default();
+    let indices: Vec<usize> = shard.map_or_else(|| (0..runs).collect(), |s| s.indices(runs));
+    let seeds: Vec<u64> = indices.iter().map(|&i| run_seed(args.seed, i)).collect();
+    let scenarios: Vec<Scenario> =
+        indices.iter().zip(&seeds).map(|(&i, &s)| dispersed_scenario(&dispersions, i, s)).collect();
+    let (autopilot, gains) = autopilot(args, vehicle, tr)?;
+    let noise = MeasurementNoise::tactical(args.seed);
+    let references = IndexReferences::default();
+    let settings = CampaignSettings {
+        t_start_s: args.t_start,
+        t_end_s: args.t_end,
+        rigid: args.rigid,
+        segments: args.segments,
+        noise: Some(noise),
+        keep_history: false,
+    };
+    let campaign = CampaignId {
+        runs,
+        seed: args.seed,
+        autopilot: autopilot.name().into(),
+        gains,
+        rigid: args.rigid,
+        segments: settings.segments_flown(),
+        rate_hz: args.rate_hz,
+        t_start_s: args.t_start,
+        t_end_s: args.t_end,
+        references,
+        dispersions,
+        noise,
+    };
+    let progress = Mutex::new(Progress::new("monte carlo", scenarios.len()));
+    let records = fly_campaign_with_progress(vehicle, tr, &[autopilot], &scenarios, &settings, &references, &|| {
+        progress.lock().expect("progress").tick()
+    })?
+    .pop()
+    .expect("one autopilot");
+    let flown: Vec<MonteCarloRun> = indices
+        .into_iter()
+        .zip(seeds)
+        .zip(scenarios)
+        .zip(records)
+        .map(|(((i, seed), scenario), record)| MonteCarloRun::from_record(i, seed, scenario, record))
+        .collect();
+    let file = MonteCarloFile::new(campaign, shard, flown);
+    let mut stage = Staging::new(&args.out)?;
+    stage.write("montecarlo.json", (serde_json::to_string_pretty(&file)? + "\n").as_bytes())?;
+    let summary = match (&file.statistics, shard) {
+        (Some(stats), _) => {
+            let table = monte_carlo_markdown(stats);
+            stage.write("montecarlo.md", table.as_bytes())?;
+            table
+        }
+        (None, Some(s)) => format!(
+            "shard {}/{}: {} of the {runs} runs flown; combine the shards with `synth merge`\n",
+            s.k,
+            s.m,
+            file.runs.len()
+        ),
+        (None, None) => unreachable!("a whole campaign has statistics"),
+    };
+    let written = stage.commit()?;
+    print!("{summary}");
+    for p in written {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
 }

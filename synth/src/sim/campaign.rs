@@ -63,6 +63,9 @@ pub struct CampaignSettings {
     pub segments: usize,
     /// Noise levels and the campaign seed (each run's seed derived from it).
     pub noise: Option<MeasurementNoise>,
+    /// Keep each run's time history in its record (a Monte Carlo campaign
+    /// keeps only the figures: a 100 s history is ~1 MB).
+    pub keep_history: bool,
 }
 
 impl CampaignSettings {
@@ -88,7 +91,7 @@ impl CampaignSettings {
             },
             measurement_noise: self
                 .noise
-                .map(|n| MeasurementNoise { seed: derive_seed(n.seed, &[u64::from(s.id)]), ..n }),
+                .map(|n| MeasurementNoise { seed: s.noise_seed.unwrap_or_else(|| derive_seed(n.seed, &[u64::from(s.id)])), ..n }),
             ..RunSettings::default()
         }
     }
@@ -118,6 +121,20 @@ pub fn fly_campaign(
     settings: &CampaignSettings,
     references: &IndexReferences,
 ) -> Result<Vec<Vec<RunRecord>>, SimError> {
+    fly_campaign_with_progress(vehicle, nominal, autopilots, scenarios, settings, references, &|| {})
+}
+
+/// [`fly_campaign`], calling `run_done` (from the worker threads) as each run ends: the hook of a
+/// progress bar.
+pub fn fly_campaign_with_progress(
+    vehicle: &Vehicle,
+    nominal: &Trajectory,
+    autopilots: &[AutopilotPrototype],
+    scenarios: &[Scenario],
+    settings: &CampaignSettings,
+    references: &IndexReferences,
+    run_done: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<RunRecord>>, SimError> {
     let jobs: Vec<(usize, usize)> =
         (0..autopilots.len()).flat_map(|a| (0..scenarios.len()).map(move |s| (a, s))).collect();
     let slots: Vec<Mutex<Option<Result<RunRecord, SimError>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
@@ -130,6 +147,7 @@ pub fn fly_campaign(
                 let Some(&(a, s)) = jobs.get(j) else { break };
                 let record = fly_one(vehicle, nominal, &autopilots[a], &scenarios[s], settings, references);
                 *slots[j].lock().expect("no panic while holding the slot") = Some(record);
+                run_done();
             });
         }
     });
@@ -160,7 +178,7 @@ fn fly_one(
         status: res.status,
         figures_of_merit: fom,
         indexes: idx,
-        history: res.history,
+        history: if settings.keep_history { res.history } else { Vec::new() },
     })
 }
 
@@ -206,6 +224,7 @@ mod tests {
             rigid,
             segments: 20,
             noise: Some(MeasurementNoise::tactical(seed)),
+            keep_history: true,
         };
         let seeds = |c: &CampaignSettings| -> Vec<u64> {
             all.iter().map(|s| c.run_settings(s).measurement_noise.unwrap().seed).collect()

@@ -8,13 +8,13 @@
 //!
 //! Gaussian draws by the Box–Muller transform of two SplitMix64 uniforms.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::splitmix64::SplitMix64;
 use crate::autopilot::Measurements;
 
 /// Noise levels (1σ) and the seed of one run's noise.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MeasurementNoise {
     pub seed: u64,
     /// Gyro angular random walk, deg/√h: a sample at rate f has

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::run::Sample;
 
 /// Figures of merit of one run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FiguresOfMerit {
     /// max over time of √(δ² + ε²), deg.
     pub max_deflection_deg: f64,
@@ -51,7 +51,7 @@ impl Default for IndexReferences {
 }
 
 /// The two indexes of Eq. 5-1.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Indexes {
     pub consumption: f64,
     pub inaccuracy: f64,

@@ -10,7 +10,7 @@ use models::multibody::Rk4;
 use models::sim::{Environment, Flight, Launcher, LauncherConfig};
 use models::{Trajectory, Vehicle};
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::imu_noise::{MeasurementNoise, NoiseSource};
 use crate::autopilot::{Autopilot, Measurements, PlantSnapshot, Reference};
@@ -66,7 +66,7 @@ pub struct Sample {
 }
 
 /// How a run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum RunStatus {
     Ok,

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use models::sim::{Environment, Gust};
 use nalgebra::Vector3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The bundled scenarios, runs 0 to 8.
 pub const BUNDLED: [(&str, &str); 9] = [
@@ -23,7 +23,7 @@ pub const BUNDLED: [(&str, &str); 9] = [
 
 /// A horizontal direction in the launch frame: with the flight (−Z_I,
 /// downrange), against it (+Z_I), or across it (+Y_I).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Direction {
     Along,
@@ -41,7 +41,7 @@ impl Direction {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSpec {
     pub altitude_m: Vec<f64>,
@@ -49,7 +49,7 @@ pub struct WindSpec {
     pub direction: Direction,
 }
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GustSpec {
     pub start_s: f64,
@@ -63,7 +63,7 @@ fn one() -> f64 {
 }
 
 /// One scenario file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     pub id: u32,
@@ -86,6 +86,10 @@ pub struct Scenario {
     pub wind: Option<WindSpec>,
     #[serde(default)]
     pub gust: Option<GustSpec>,
+    /// Seed of the run's IMU noise when it is not the campaign's (a
+    /// dispersed Monte Carlo run carries its own); not part of the file.
+    #[serde(skip)]
+    pub noise_seed: Option<u64>,
 }
 
 /// A scenario that cannot be flown: the file, the key, the value.
