@@ -1,0 +1,41 @@
+//! The simulator's speed (issue targets: one 100 s flight with three bending modes per plane at
+//! 1 kHz under 100 ms; a 1,000-run Monte Carlo under 2 minutes on 2 cores): one 100 s rigid flight
+//! and 10 s of the flexible launcher (20 segments, bending on), both at the default RK4 step of
+//! 0.5 ms, with the final gain table in the loop. `cargo bench -p synth --bench flight`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use models::sim::LauncherConfig;
+use models::{Trajectory, Vehicle};
+use synth::design_file::Design;
+use synth::sim::{run, ModalAutopilot, RunSettings, Scenario};
+
+fn benches(c: &mut Criterion) {
+    let v = Vehicle::embedded().unwrap();
+    let tr = Trajectory::integrate(&v).unwrap();
+    let path = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../gains/final.toml"));
+    let d = Design::from_file(&path, v.time_range_s()).unwrap();
+    let gains = synth::rmc::run(&d, &v, &tr).unwrap().gains;
+    let autopilot = ModalAutopilot::new(gains, tr.clone(), 50.0).unwrap();
+    let nominal = Scenario::bundled(0).unwrap();
+    let mut g = c.benchmark_group("flight");
+    g.sample_size(10);
+    for (name, segments, t_end_s) in [("rigid_100s", 1, 100.0), ("flex20_10s", 20, 11.0)] {
+        let settings = RunSettings {
+            t_end_s,
+            launcher: LauncherConfig { segments, ..LauncherConfig::default() },
+            ..RunSettings::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut ap = autopilot.clone();
+                let r = run(&v, &tr, nominal.environment(), &mut ap, &settings).unwrap();
+                assert!(matches!(r.status, synth::sim::RunStatus::Ok));
+                r.history.len()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(group, benches);
+criterion_main!(group);
