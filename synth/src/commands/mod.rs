@@ -12,6 +12,9 @@ pub mod steps;
 pub mod trajectory;
 pub mod validate;
 
+pub mod compare;
+pub mod merge;
+
 use anyhow::Result;
 use models::{DataError, ModelError, Trajectory, Vehicle};
 
