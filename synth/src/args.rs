@@ -42,6 +42,8 @@ pub enum Command {
     Mu(MuArgs),
     /// High-fidelity validation runs (Table 5-1) in the multibody simulator: metrics, histories, figures.
     Validate(ValidateArgs),
+    /// Margin analysis report of a gain table: one self-contained HTML file and its Markdown twin.
+    Report(ReportArgs),
 }
 
 #[derive(Debug, Args)]
@@ -372,4 +374,22 @@ pub struct ValidateArgs {
     /// Rigid segments of the flexible launcher.
     #[arg(long, value_name = "N", default_value_t = 20)]
     pub segments: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    #[command(flatten)]
+    pub grid: GainGridArgs,
+    /// Also the flexible models (actuators and bending): pole map, margins, bending-mode margins.
+    #[arg(long)]
+    pub flex: bool,
+    /// Output directory: report.html, report.md and the figures (SVG) it references.
+    #[arg(long, default_value = "out/report", value_name = "DIR")]
+    pub out: PathBuf,
+    /// µ results to include: the margins.json that `synth mu` writes.
+    #[arg(long, value_name = "FILE")]
+    pub mu: Option<PathBuf>,
+    /// Validation runs to include: the metrics.json that `synth validate` writes.
+    #[arg(long, value_name = "FILE")]
+    pub validation: Option<PathBuf>,
 }

@@ -10,6 +10,7 @@ pub mod gains;
 pub mod loops;
 pub mod nflc;
 pub mod progress;
+pub mod report;
 pub mod rmc;
 pub mod robust;
 pub mod rolloff;

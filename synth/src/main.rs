@@ -31,6 +31,7 @@ fn main() -> ExitCode {
         Command::MuMargin(a) => commands::mu::run_mu_margin(&cli, a),
         Command::Mu(a) => commands::mu::run_mu(&cli, a),
         Command::Validate(a) => commands::validate::run(&cli, a),
+        Command::Report(a) => commands::report::run(&cli, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -55,6 +55,7 @@ pub fn margins_of(
     omega: &[f64],
 ) -> Result<Vec<ModelMargins>> {
     let mut out = Vec::new();
+    let mut progress = synth::progress::Progress::new("margins", grid.models.len());
     for lila in &grid.models {
         let plant = analysed_plant(gains, lila);
         let k = gain_matrix(gains, lila.p0_deg_s, lila.t_s);
@@ -86,6 +87,7 @@ pub fn margins_of(
             disk_alpha_multiloop: disk_margin_multiloop(&loop_at_plant_input(&plant, &k), omega)?,
             disk_alpha_multiloop_output: disk_margin_multiloop(&loop_at_plant_output(&plant, &k), omega)?,
         });
+        progress.tick();
     }
     // worst cases first: smallest multi-loop disk margin
     out.sort_by(|a, b| a.disk_alpha_multiloop.total_cmp(&b.disk_alpha_multiloop));

@@ -7,6 +7,7 @@ pub mod margins;
 pub mod mu;
 pub mod nflc;
 pub mod poles;
+pub mod report;
 pub mod rmc;
 pub mod steps;
 pub mod trajectory;
@@ -85,6 +86,14 @@ pub fn classify(e: &anyhow::Error) -> (u8, Option<String>) {
     }
     if e.downcast_ref::<synth::sim::flight_software::FlightSoftwareError>().is_some() {
         return (EXIT_BAD_INPUT, Some("the gain table must be one `synth rmc` writes".into()));
+    }
+    if let Some(x) = e.downcast_ref::<synth::report::inputs::InputError>() {
+        use synth::report::inputs::InputError;
+        let hint = match x {
+            InputError::Io { .. } => "check the path",
+            _ => "--mu takes the margins.json of `synth mu`, --validation the metrics.json of `synth validate` (docs/cli.md)",
+        };
+        return (EXIT_BAD_INPUT, Some(hint.into()));
     }
     if let Some(u) = e.downcast_ref::<UsageError>() {
         return (EXIT_BAD_INPUT, u.hint.clone());

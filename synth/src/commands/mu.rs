@@ -206,6 +206,32 @@ struct ModelMargin {
     /// Physical values of the worst-case parameters.
     worst_case: Vec<(String, f64)>,
     status: String,
+    /// [ω (rad/s), µ lower, µ upper] on the frequency grid, for the figures of `synth report --mu`.
+    mu_curve: Vec<[f64; 3]>,
+}
+
+/// One panel per model: the µ bounds against frequency (ω = 0 drawn at 1e-3 rad/s).
+pub fn mu_panels(curves: &[(f64, f64, Vec<[f64; 3]>)]) -> Vec<Panel> {
+    curves
+        .iter()
+        .map(|(t, p0, curve)| {
+            let x: Vec<f64> = curve.iter().map(|p| p[0].max(1e-3).log10()).collect();
+            Panel {
+                title: format!("T = {t} s, P0 = {p0} deg/s"),
+                x_label: "log10 ω (rad/s)".into(),
+                y_label: "µ".into(),
+                series: vec![
+                    LineSeries { label: "upper".into(), x: x.clone(), y: curve.iter().map(|p| p[2]).collect() },
+                    LineSeries { label: "lower".into(), x, y: curve.iter().map(|p| p[1]).collect() },
+                ],
+            }
+        })
+        .collect()
+}
+
+/// The content of `margins.json` (read back by `synth report --mu`).
+fn margins_file(gains: &Path, kind: Kind, table: &[ModelMargin]) -> serde_json::Value {
+    json!({ "gains": gains, "kind": kind, "models": table })
 }
 
 pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
@@ -244,7 +270,8 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                             (p.name.clone(), p.value(d))
                         })
                         .collect();
-                    curves.push((t, p0, m.clone()));
+                    let mu_curve: Vec<[f64; 3]> = m.curve.iter().map(|p| [p.omega_rad_s, p.lower, p.upper]).collect();
+                    curves.push((t, p0, mu_curve.clone()));
                     ModelMargin {
                         t_s: t,
                         p0_deg_s: p0,
@@ -257,6 +284,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                         critical_frequency_rad_s: m.critical_frequency_rad_s,
                         worst_case,
                         status: "ok".into(),
+                        mu_curve,
                     }
                 }
                 Err(e) => ModelMargin {
@@ -271,6 +299,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                     critical_frequency_rad_s: f64::NAN,
                     worst_case: Vec::new(),
                     status: e.to_string(),
+                    mu_curve: Vec::new(),
                 },
             };
             table.push(entry);
@@ -305,25 +334,8 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
         );
     }
     stage.write("margins.md", md.as_bytes())?;
-    stage.write(
-        "margins.json",
-        serde_json::to_string_pretty(&json!({ "gains": args.gains, "kind": kind, "models": table }))?.as_bytes(),
-    )?;
-    let figure: Vec<Panel> = curves
-        .iter()
-        .map(|(t, p0, m)| {
-            let x: Vec<f64> = m.curve.iter().map(|p| p.omega_rad_s.max(1e-3).log10()).collect();
-            Panel {
-                title: format!("T = {t} s, P0 = {p0} deg/s"),
-                x_label: "log10 ω (rad/s)".into(),
-                y_label: "µ".into(),
-                series: vec![
-                    LineSeries { label: "upper".into(), x: x.clone(), y: m.curve.iter().map(|p| p.upper).collect() },
-                    LineSeries { label: "lower".into(), x, y: m.curve.iter().map(|p| p.lower).collect() },
-                ],
-            }
-        })
-        .collect();
+    stage.write("margins.json", serde_json::to_string_pretty(&margins_file(&args.gains, kind, &table))?.as_bytes())?;
+    let figure = mu_panels(&curves);
     if !figure.is_empty() {
         let cols = figure.len().min(3);
         let rows = figure.len().div_ceil(cols);
@@ -338,4 +350,39 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
         println!("wrote {}", p.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What `synth mu` writes is what `synth report --mu` reads, non-finite values included.
+    #[test]
+    fn margins_file_reads_back_in_the_report() {
+        let m = ModelMargin {
+            t_s: 55.0,
+            p0_deg_s: 20.0,
+            parameters: vec!["cna".into(), "p0".into()],
+            blocks: vec![[-2, 0], [-1, 0]],
+            fit_error: 1e-7,
+            k_max_lower: 1.25,
+            k_max_upper: f64::INFINITY,
+            k_max_brute: None,
+            critical_frequency_rad_s: f64::NAN,
+            worst_case: vec![("cna".into(), 0.3)],
+            status: "ok".into(),
+            mu_curve: vec![[0.0, 0.1, 0.2], [1.0, 0.5, 0.8]],
+        };
+        let text = serde_json::to_string_pretty(&margins_file(Path::new("g.gains.toml"), Kind::Rigid, &[m])).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let r = synth::report::inputs::mu_from_value(Path::new("margins.json"), &v).unwrap();
+        assert_eq!((r.gains.as_str(), r.kind.as_str()), ("g.gains.toml", "rigid"));
+        let back = &r.models[0];
+        assert_eq!(back.block_sizes, vec![2, 1]);
+        assert_eq!(back.k_max_lower, Some(1.25));
+        assert_eq!(back.k_max_upper, None, "infinite: written as null");
+        assert_eq!(back.critical_frequency_rad_s, None);
+        assert_eq!(back.mu_curve, vec![[0.0, 0.1, 0.2], [1.0, 0.5, 0.8]]);
+        assert_eq!(back.worst_case, vec![("cna".to_string(), 0.3)]);
+    }
 }

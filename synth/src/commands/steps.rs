@@ -32,8 +32,14 @@ pub fn step_grid(
     spec: &Spec,
 ) -> Result<StepGrid> {
     let grid = ModelGrid::build(vehicle, tr, t_s, p0, Kind::Rigid)?;
+    step_grid_on(gains, &grid, spec)
+}
+
+/// As [`step_grid`], on models already built (rigid).
+pub fn step_grid_on(gains: &GainSchedule, grid: &ModelGrid, spec: &Spec) -> Result<StepGrid> {
     let mut metrics = Vec::new();
     let mut responses = Vec::new();
+    let mut progress = synth::progress::Progress::new("step responses", grid.models.len());
     for lila in &grid.models {
         let plant = analysed_plant(gains, lila);
         let k = gain_matrix(gains, lila.p0_deg_s, lila.t_s);
@@ -42,6 +48,7 @@ pub fn step_grid(
         let s = cl.step_outputs(spec.step_duration_s, spec.step_dt_s);
         responses
             .push((s[0].t_s.clone(), [s[0].y[0].clone(), s[0].y[1].clone(), s[1].y[0].clone(), s[1].y[1].clone()]));
+        progress.tick();
     }
     Ok(StepGrid { metrics, responses })
 }
@@ -129,19 +136,20 @@ pub fn write_figures(stage: &mut Staging, g: &StepGrid, title: &str) -> Result<(
         panels(&p, f, &format!("{title}: step responses"), 2, 2, &figs)?;
     }
     let poles = pole_series(g);
-    let rigid: Vec<f64> = poles.iter().flat_map(|s| s.poles.iter().map(|z| z.re.abs())).collect();
-    let re = rigid.iter().copied().fold(0.5, f64::max) * 1.1;
     for (name, f) in [("poles.png", Format::Png), ("poles.svg", Format::Svg)] {
         let p = stage.path(name);
-        pole_map(
-            &p,
-            f,
-            &format!("{title}: closed-loop poles"),
-            &poles,
-            Some(((-re, 0.5), (-re.min(5.0), re.min(5.0)))),
-        )?;
+        pole_map(&p, f, &format!("{title}: closed-loop poles"), &poles, Some(pole_window(&poles)))?;
     }
     Ok(())
+}
+
+/// The window of a closed-loop pole map: every real part (at least 0.5 rad/s
+/// to the left), a little of the right half-plane, imaginary parts to ±5 rad/s
+/// at most, where the rigid poles are (roll-off poles beyond it are counted in
+/// the legend).
+pub fn pole_window(poles: &[PoleSeries]) -> ((f64, f64), (f64, f64)) {
+    let re = poles.iter().flat_map(|s| s.poles.iter().map(|z| z.re.abs())).fold(0.5, f64::max) * 1.1;
+    ((-re, 0.5), (-re.min(5.0), re.min(5.0)))
 }
 
 pub fn run(cli: &Cli, args: &StepsArgs) -> Result<()> {

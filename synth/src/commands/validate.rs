@@ -130,6 +130,8 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
     };
     // the runs in parallel, one per core
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).max(1);
+    // one step per run, ticked by whichever thread finishes it
+    let progress = std::sync::Mutex::new(synth::progress::Progress::new("validation runs", scenarios.len()));
     let mut results = Vec::new();
     for chunk in scenarios.chunks(cores) {
         let out: Vec<_> = std::thread::scope(|sc| {
@@ -138,8 +140,12 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
                 .map(|s| {
                     let mut ap = make_autopilot();
                     let settings = settings_of(s);
-                    let (vehicle, tr) = (&vehicle, &tr);
-                    sc.spawn(move || fly(vehicle, tr, s.environment(), ap.as_mut(), &settings))
+                    let (vehicle, tr, progress) = (&vehicle, &tr, &progress);
+                    sc.spawn(move || {
+                        let result = fly(vehicle, tr, s.environment(), ap.as_mut(), &settings);
+                        progress.lock().unwrap_or_else(std::sync::PoisonError::into_inner).tick();
+                        result
+                    })
                 })
                 .collect();
             handles.into_iter().map(|h| h.join().expect("run thread")).collect()
@@ -284,4 +290,55 @@ fn figure(h: &[Sample]) -> Vec<Panel> {
         panel("TVC deflection", "deg", vec![series("delta", &|s| s.delta_deg), series("eps", &|s| s.eps_deg)]),
         panel("TVC consumption", "deg s", vec![series("int |delta|+|eps|", &|s| s.consumption_deg_s)]),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What `synth validate` writes is what `synth report --validation` reads.
+    #[test]
+    fn metrics_file_reads_back_in_the_report() {
+        let fom = FiguresOfMerit {
+            max_deflection_deg: 1.5,
+            consumption_deg_s: 20.0,
+            max_angular_error_deg: 0.3,
+            final_angular_error_deg: 0.01,
+            final_trajectory_error_m: 12.0,
+            max_qalpha_kpa_deg: 80.0,
+        };
+        let references = IndexReferences::default();
+        let metrics = MetricsFile {
+            autopilot: "rmc".into(),
+            rigid: false,
+            segments: 20,
+            rate_hz: 50.0,
+            t_start_s: 1.0,
+            t_end_s: 100.0,
+            references,
+            runs: vec![
+                RunRecord {
+                    scenario: 0,
+                    name: "nominal".into(),
+                    status: RunStatus::Ok,
+                    figures_of_merit: Some(fom),
+                    indexes: Some(indexes(&fom, &references)),
+                },
+                RunRecord {
+                    scenario: 3,
+                    name: "gust".into(),
+                    status: RunStatus::Failed { t_s: 42.5, reason: "attitude error beyond 20 deg".into() },
+                    figures_of_merit: None,
+                    indexes: None,
+                },
+            ],
+        };
+        let v: serde_json::Value = serde_json::from_str(&serde_json::to_string_pretty(&metrics).unwrap()).unwrap();
+        let r = synth::report::inputs::validation_from_value(std::path::Path::new("metrics.json"), &v).unwrap();
+        assert_eq!((r.segments, r.rigid, r.t_end_s), (20, false, 100.0));
+        assert_eq!(r.runs[0].figures_of_merit, Some(fom));
+        assert_eq!(r.runs[0].indexes, Some(indexes(&fom, &references)));
+        assert_eq!(r.runs[1].status, metrics.runs[1].status);
+        assert_eq!(r.runs[1].figures_of_merit, None);
+    }
 }
