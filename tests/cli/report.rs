@@ -225,18 +225,20 @@ fn report_highlights_the_worst_margins_that_synth_margins_computes() {
     let models = v["models"].as_array().unwrap();
     assert_eq!(models.len(), 6);
     let worst_disk = models.iter().map(|m| m["disk_alpha_multiloop"].as_f64().unwrap()).fold(f64::INFINITY, f64::min);
-    let worst_upper = models
+    // the lower gain margin (dB, ≤ 0) nearest 0 is the worst; this table has no upper one
+    let worst_lower = models
         .iter()
         .flat_map(|m| m["loops"].as_array().unwrap().iter())
-        .filter_map(|l| l["gm_upper_db"].as_f64())
-        .fold(f64::INFINITY, f64::min);
+        .filter_map(|l| l["gm_lower_db"].as_f64())
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(worst_lower.is_finite() && worst_lower < 0.0, "{worst_lower}");
     // the rigid margin table is the first table after the margins heading
     let margins = &html[html.find("<section id=\"margins\"").unwrap()..];
     let rigid = &margins[..margins.find("</table>").unwrap()];
     let worst_cells: Vec<String> =
         rigid.split("<td class=\"worst\">").skip(1).map(|s| s[..s.find("</td>").unwrap()].to_string()).collect();
     assert!(worst_cells.contains(&format!("{worst_disk:.3}")), "{worst_disk} not highlighted: {worst_cells:?}");
-    assert!(worst_cells.contains(&format!("{worst_upper:.2}")), "{worst_upper} not highlighted: {worst_cells:?}");
+    assert!(worst_cells.contains(&format!("{worst_lower:.2}")), "{worst_lower} not highlighted: {worst_cells:?}");
     // and nothing better than the worst is highlighted in the multi-loop column: the
     // cells of that column (11th) that are highlighted all show the worst value
     for row in rigid.split("<tr>").skip(2) {
@@ -376,7 +378,11 @@ const PROBE: &str = r#"<pre id="verdict">no verdict: the probe did not run</pre>
 "#;
 
 /// Run chromium on `page` and return the DOM it dumps, killing it after `limit`.
+/// Its output goes to files, not pipes: the DOM is larger than a pipe's
+/// buffer, and nothing reads a pipe while the child runs.
 fn dump_dom(chromium: &Path, page: &Path, profile: &Path, limit: Duration) -> String {
+    let dir = page.parent().unwrap();
+    let (dom_file, log_file) = (dir.join("dom.html"), dir.join("chromium.log"));
     let mut child = Command::new(chromium)
         .args([
             "--headless",
@@ -391,25 +397,26 @@ fn dump_dom(chromium: &Path, page: &Path, profile: &Path, limit: Duration) -> St
             "--dump-dom",
             &format!("file://{}", page.display()),
         ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&dom_file).unwrap())
+        .stderr(std::fs::File::create(&log_file).unwrap())
         .spawn()
         .expect("start chromium");
     let start = Instant::now();
-    loop {
-        if child.try_wait().expect("wait for chromium").is_some() {
-            break;
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for chromium") {
+            break status;
         }
         if start.elapsed() > limit {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("chromium did not finish within {limit:?}");
+            panic!("chromium did not finish within {limit:?}; its log is {}", log_file.display());
         }
         std::thread::sleep(Duration::from_millis(100));
-    }
-    let o = child.wait_with_output().expect("chromium output");
-    assert!(o.status.success(), "chromium failed: {}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let log = std::fs::read_to_string(&log_file).unwrap_or_default();
+    assert!(status.success(), "chromium failed ({status}): {log}");
+    std::fs::read_to_string(&dom_file).expect("the dumped DOM")
 }
 
 #[test]
