@@ -26,14 +26,9 @@ use synth::report::{html, markdown};
 use synth::rmc::{analysed_plant, gain_matrix};
 
 use crate::args::{Cli, ReportArgs};
-use crate::commands::steps::{pole_series, pole_window, step_figure, step_grid_on, StepGrid};
+use crate::commands::steps::{pole_series, pole_window, step_figure, step_grid_on, thinned, STEP_FIGURE_POINTS};
 use crate::commands::{margins, mu, vehicle_and_trajectory};
 use crate::output::Staging;
-
-/// At most this many samples per step-response curve in the figure: the
-/// responses are computed every 10 ms over 10 s; a fifth of that draws the
-/// same curves and keeps the HTML a few hundred kB instead of megabytes.
-const STEP_FIGURE_POINTS: usize = 250;
 
 pub fn run(cli: &Cli, args: &ReportArgs) -> Result<()> {
     let gains = GainSchedule::from_file(&args.grid.gains)?;
@@ -228,31 +223,6 @@ fn report_margins(mut m: Vec<margins::ModelMargins>) -> Vec<ModelMargins> {
         .collect()
 }
 
-/// The step grid with every curve reduced to at most `max_points` samples
-/// (every k-th, the last one kept), for drawing only.
-fn thinned(g: &StepGrid, max_points: usize) -> StepGrid {
-    let pick = |t: &[f64]| -> Vec<usize> {
-        let k = t.len().div_ceil(max_points.max(2) - 1).max(1);
-        let mut idx: Vec<usize> = (0..t.len()).step_by(k).collect();
-        if idx.last() != Some(&(t.len().saturating_sub(1))) && !t.is_empty() {
-            idx.push(t.len() - 1);
-        }
-        idx
-    };
-    StepGrid {
-        metrics: g.metrics.clone(),
-        responses: g
-            .responses
-            .iter()
-            .map(|(t, ys)| {
-                let idx = pick(t);
-                let take = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-                (take(t), [take(&ys[0]), take(&ys[1]), take(&ys[2]), take(&ys[3])])
-            })
-            .collect(),
-    }
-}
-
 /// The command line, arguments with spaces or quotes single-quoted, to reproduce the report.
 fn command_line() -> String {
     std::iter::once("synth".to_string())
@@ -265,22 +235,4 @@ fn command_line() -> String {
         }))
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn thinning_keeps_the_ends_and_at_most_the_budget() {
-        let t: Vec<f64> = (0..1001).map(|i| i as f64 * 0.01).collect();
-        let g =
-            StepGrid { metrics: vec![], responses: vec![(t.clone(), [t.clone(), t.clone(), t.clone(), t.clone()])] };
-        let h = thinned(&g, 250);
-        let (tt, ys) = &h.responses[0];
-        assert!(tt.len() <= 250 + 1 && tt.len() > 200, "{}", tt.len());
-        assert_eq!(tt[0], 0.0);
-        assert_eq!(*tt.last().unwrap(), 10.0);
-        assert_eq!(tt, &ys[3], "the same samples of every curve");
-    }
 }

@@ -128,9 +128,39 @@ pub fn metrics_markdown(metrics: &[ClosedLoopMetrics]) -> String {
     s
 }
 
+/// At most this many samples per step-response curve in a figure: the
+/// responses are computed every 10 ms over 10 s; a quarter of that draws the
+/// same curves and keeps an SVG of the 70-model grid below a megabyte.
+pub const STEP_FIGURE_POINTS: usize = 250;
+
+/// The step grid with every curve reduced to at most `max_points` samples
+/// (every k-th, the last one kept), for drawing only.
+pub fn thinned(g: &StepGrid, max_points: usize) -> StepGrid {
+    let pick = |t: &[f64]| -> Vec<usize> {
+        let k = t.len().div_ceil(max_points.max(2) - 1).max(1);
+        let mut idx: Vec<usize> = (0..t.len()).step_by(k).collect();
+        if idx.last() != Some(&(t.len().saturating_sub(1))) && !t.is_empty() {
+            idx.push(t.len() - 1);
+        }
+        idx
+    };
+    StepGrid {
+        metrics: g.metrics.clone(),
+        responses: g
+            .responses
+            .iter()
+            .map(|(t, ys)| {
+                let idx = pick(t);
+                let take = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+                (take(t), [take(&ys[0]), take(&ys[1]), take(&ys[2]), take(&ys[3])])
+            })
+            .collect(),
+    }
+}
+
 /// Write the figures of a step grid into a staging area.
 pub fn write_figures(stage: &mut Staging, g: &StepGrid, title: &str) -> Result<()> {
-    let figs = step_figure(g);
+    let figs = step_figure(&thinned(g, STEP_FIGURE_POINTS));
     for (name, f) in [("steps.png", Format::Png), ("steps.svg", Format::Svg)] {
         let p = stage.path(name);
         panels(&p, f, &format!("{title}: step responses"), 2, 2, &figs)?;
@@ -166,4 +196,22 @@ pub fn run(cli: &Cli, args: &StepsArgs) -> Result<()> {
     }
     crate::commands::rmc::print_grid_summary(&g.metrics);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_the_ends_and_at_most_the_budget() {
+        let t: Vec<f64> = (0..1001).map(|i| i as f64 * 0.01).collect();
+        let g =
+            StepGrid { metrics: vec![], responses: vec![(t.clone(), [t.clone(), t.clone(), t.clone(), t.clone()])] };
+        let h = thinned(&g, 250);
+        let (tt, ys) = &h.responses[0];
+        assert!(tt.len() <= 250 + 1 && tt.len() > 200, "{}", tt.len());
+        assert_eq!(tt[0], 0.0);
+        assert_eq!(*tt.last().unwrap(), 10.0);
+        assert_eq!(tt, &ys[3], "the same samples of every curve");
+    }
 }

@@ -131,13 +131,12 @@ impl Table {
 
     /// `worst[row][col]`: whether that cell is a worst case of its column.
     pub fn worst_mask(&self) -> Vec<Vec<bool>> {
-        let mut mask: Vec<Vec<bool>> = self.rows.iter().map(|r| vec![false; r.len()]).collect();
-        for col in 0..self.columns.len() {
-            for row in self.worst_rows(col) {
-                mask[row][col] = true;
-            }
-        }
-        mask
+        let worst: Vec<Vec<usize>> = (0..self.columns.len()).map(|c| self.worst_rows(c)).collect();
+        self.rows
+            .iter()
+            .enumerate()
+            .map(|(r, row)| (0..row.len()).map(|c| worst.get(c).is_some_and(|w| w.contains(&r))).collect())
+            .collect()
     }
 }
 
