@@ -456,7 +456,8 @@ impl ReportData {
                                 Column::plain("P0 (deg/s)"),
                                 Column::plain("loop"),
                                 Column::plain("mode (rad/s)"),
-                                Column::worst("peak |L| (dB)", Worst::Largest),
+                                // no worst case: a large peak is what phase stabilisation is made of
+                                Column::plain("peak |L| (dB)"),
                                 Column::plain("stabilised by"),
                                 Column::worst("attenuation (dB)", Worst::Smallest),
                                 Column::worst("phase margin (deg)", Worst::SmallestMagnitude),

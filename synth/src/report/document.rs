@@ -62,20 +62,28 @@ impl Cell {
     }
 
     /// A number shown with `decimals` decimals; "—" (and no value) when absent or not finite.
+    ///
+    /// The value kept is the one shown, rounded: the worst case of a column is
+    /// then what the reader sees, and cells that read the same are all worst.
     pub fn number(value: Option<f64>, decimals: usize) -> Self {
         match value.filter(|v| v.is_finite()) {
-            Some(v) => Self { text: format!("{v:.decimals$}"), value: Some(v), alarm: false },
+            Some(v) => Self::shown(format!("{v:.decimals$}")),
             None => Self::text("—"),
         }
     }
 
-    /// A number in scientific notation.
+    /// A number in scientific notation (the value kept rounded, as for [`Cell::number`]).
     pub fn scientific(value: f64, decimals: usize) -> Self {
         if value.is_finite() {
-            Self { text: format!("{value:.decimals$e}"), value: Some(value), alarm: false }
+            Self::shown(format!("{value:.decimals$e}"))
         } else {
             Self::text("—")
         }
+    }
+
+    fn shown(text: String) -> Self {
+        let value = text.parse::<f64>().ok();
+        Self { text, value, alarm: false }
     }
 
     pub fn alarm(text: impl Into<String>) -> Self {
@@ -197,6 +205,14 @@ mod tests {
         assert_eq!(table(Worst::SmallestMagnitude, &v).worst_rows(1), vec![2, 4]);
         assert!(table(Worst::Smallest, &v).worst_rows(0).is_empty(), "no rule, no worst");
         assert!(table(Worst::Smallest, &[None, None]).worst_rows(1).is_empty());
+    }
+
+    #[test]
+    fn cells_that_read_the_same_are_worst_together() {
+        // 0.8004 and 0.7996 both read 0.800: the reader cannot tell them apart
+        let t = table(Worst::Smallest, &[Some(0.8004), Some(0.7996), Some(0.9)]);
+        assert_eq!(t.worst_rows(1), vec![0, 1]);
+        assert_eq!(Cell::scientific(1.23456e-7, 2).value, Some(1.23e-7));
     }
 
     #[test]
