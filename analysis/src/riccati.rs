@@ -241,7 +241,9 @@ fn solve_checked(
         // Schur form in hand a backward-stable Schur form of the new closed loop (a freshly computed
         // one is exact only for a matrix that near, too): it is kept rather than recomputed.
         let moved = closed_loop_new.sub(&closed_loop).frobenius();
-        if !(moved <= SCHUR_REUSE_TOL * closed_loop_new.frobenius()) {
+        // Written so that a NaN recomputes.
+        let keep = moved <= SCHUR_REUSE_TOL * closed_loop_new.frobenius();
+        if !keep {
             closed_loop_schur = certified_schur(&closed_loop_new, sign_iterations + steps)?;
         }
         closed_loop = closed_loop_new;

@@ -46,6 +46,8 @@ pub enum Command {
     Compare(CompareArgs),
     /// Combine the montecarlo.json files of a sharded Monte Carlo campaign into the whole campaign's.
     Merge(MergeArgs),
+    /// Margin analysis report of a gain table: one self-contained HTML file and its Markdown twin.
+    Report(ReportArgs),
 }
 
 #[derive(Debug, Args)]
@@ -431,4 +433,22 @@ pub struct CompareArgs {
     /// End of the runs, s (they start at 1 s).
     #[arg(long, value_name = "S", default_value_t = 100.0, allow_negative_numbers = true)]
     pub t_end: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    #[command(flatten)]
+    pub grid: GainGridArgs,
+    /// Also the flexible models (actuators and bending): pole map, margins, bending-mode margins.
+    #[arg(long)]
+    pub flex: bool,
+    /// Output directory: report.html, report.md and the figures (SVG) it references.
+    #[arg(long, default_value = "out/report", value_name = "DIR")]
+    pub out: PathBuf,
+    /// µ results to include: the margins.json that `synth mu` writes.
+    #[arg(long, value_name = "FILE")]
+    pub mu: Option<PathBuf>,
+    /// Validation runs to include: the metrics.json that `synth validate` writes.
+    #[arg(long, value_name = "FILE")]
+    pub validation: Option<PathBuf>,
 }

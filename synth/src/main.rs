@@ -33,6 +33,7 @@ fn main() -> ExitCode {
         Command::Validate(a) => commands::validate::run(&cli, a),
         Command::Compare(a) => commands::compare::run(&cli, a),
         Command::Merge(a) => commands::merge::run(&cli, a),
+        Command::Report(a) => commands::report::run(&cli, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,6 +3,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// `synth report` (its own file: it is long).
+mod report;
+
 fn synth(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_synth")).args(args).output().expect("run synth")
 }
@@ -1315,7 +1318,13 @@ fn monte_carlo_shards_merge_to_the_whole_campaign_and_runs_replay() {
         assert!(!dir.join("montecarlo.md").exists(), "a shard has no statistics");
     }
     let merged = tmp("mc-merged");
-    let o = synth(&["merge", s2.to_str().unwrap(), s1.join("montecarlo.json").to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    let o = synth(&[
+        "merge",
+        s2.to_str().unwrap(),
+        s1.join("montecarlo.json").to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(merged.join("montecarlo.json")).unwrap(), whole_json);
     assert_eq!(std::fs::read_to_string(merged.join("montecarlo.md")).unwrap(), md);
@@ -1339,8 +1348,18 @@ fn monte_carlo_shards_merge_to_the_whole_campaign_and_runs_replay() {
     let seed = stat["worst_seed"].as_u64().unwrap().to_string();
     let replay = tmp("mc-replay");
     let o = synth(&[
-        "validate", "--gains", final_table().to_str().unwrap(), "--rigid", "--t-start", "1", "--t-end", "4",
-        "--replay", &seed, "--out", replay.to_str().unwrap(),
+        "validate",
+        "--gains",
+        final_table().to_str().unwrap(),
+        "--rigid",
+        "--t-start",
+        "1",
+        "--t-end",
+        "4",
+        "--replay",
+        &seed,
+        "--out",
+        replay.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let m: serde_json::Value =
@@ -1353,16 +1372,16 @@ fn monte_carlo_shards_merge_to_the_whole_campaign_and_runs_replay() {
 #[test]
 fn monte_carlo_bad_input_exits_2_and_writes_nothing() {
     let out = tmp("mc-bad");
-    for (extra, says) in [
-        (vec!["--shard", "3/2"], "--shard 3/2"),
-        (vec!["--shard", "1/9"], "more shards than the 5 runs"),
-    ] {
+    for (extra, says) in
+        [(vec!["--shard", "3/2"], "--shard 3/2"), (vec!["--shard", "1/9"], "more shards than the 5 runs")]
+    {
         let o = monte_carlo(&out, &extra);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains(says), "{}", stderr(&o));
         assert!(!out.exists());
     }
-    let o = synth(&["validate", "--rigid", "--monte-carlo", "0", "--autopilot", "nflc", "--out", out.to_str().unwrap()]);
+    let o =
+        synth(&["validate", "--rigid", "--monte-carlo", "0", "--autopilot", "nflc", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--monte-carlo 0"), "{}", stderr(&o));
     // One shard of two: the merge names the missing run and its shard.

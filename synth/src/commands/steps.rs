@@ -32,8 +32,14 @@ pub fn step_grid(
     spec: &Spec,
 ) -> Result<StepGrid> {
     let grid = ModelGrid::build(vehicle, tr, t_s, p0, Kind::Rigid)?;
+    step_grid_on(gains, &grid, spec)
+}
+
+/// As [`step_grid`], on models already built (rigid).
+pub fn step_grid_on(gains: &GainSchedule, grid: &ModelGrid, spec: &Spec) -> Result<StepGrid> {
     let mut metrics = Vec::new();
     let mut responses = Vec::new();
+    let mut progress = synth::progress::Progress::new("step responses", grid.models.len());
     for lila in &grid.models {
         let plant = analysed_plant(gains, lila);
         let k = gain_matrix(gains, lila.p0_deg_s, lila.t_s);
@@ -42,6 +48,7 @@ pub fn step_grid(
         let s = cl.step_outputs(spec.step_duration_s, spec.step_dt_s);
         responses
             .push((s[0].t_s.clone(), [s[0].y[0].clone(), s[0].y[1].clone(), s[1].y[0].clone(), s[1].y[1].clone()]));
+        progress.tick();
     }
     Ok(StepGrid { metrics, responses })
 }
@@ -121,27 +128,58 @@ pub fn metrics_markdown(metrics: &[ClosedLoopMetrics]) -> String {
     s
 }
 
+/// At most this many samples per step-response curve in a figure: the
+/// responses are computed every 10 ms over 10 s; a quarter of that draws the
+/// same curves and keeps an SVG of the 70-model grid below a megabyte.
+pub const STEP_FIGURE_POINTS: usize = 250;
+
+/// The step grid with every curve reduced to at most `max_points` samples
+/// (every k-th, the last one kept), for drawing only.
+pub fn thinned(g: &StepGrid, max_points: usize) -> StepGrid {
+    let pick = |t: &[f64]| -> Vec<usize> {
+        let k = t.len().div_ceil(max_points.max(2) - 1).max(1);
+        let mut idx: Vec<usize> = (0..t.len()).step_by(k).collect();
+        if idx.last() != Some(&(t.len().saturating_sub(1))) && !t.is_empty() {
+            idx.push(t.len() - 1);
+        }
+        idx
+    };
+    StepGrid {
+        metrics: g.metrics.clone(),
+        responses: g
+            .responses
+            .iter()
+            .map(|(t, ys)| {
+                let idx = pick(t);
+                let take = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+                (take(t), [take(&ys[0]), take(&ys[1]), take(&ys[2]), take(&ys[3])])
+            })
+            .collect(),
+    }
+}
+
 /// Write the figures of a step grid into a staging area.
 pub fn write_figures(stage: &mut Staging, g: &StepGrid, title: &str) -> Result<()> {
-    let figs = step_figure(g);
+    let figs = step_figure(&thinned(g, STEP_FIGURE_POINTS));
     for (name, f) in [("steps.png", Format::Png), ("steps.svg", Format::Svg)] {
         let p = stage.path(name);
         panels(&p, f, &format!("{title}: step responses"), 2, 2, &figs)?;
     }
     let poles = pole_series(g);
-    let rigid: Vec<f64> = poles.iter().flat_map(|s| s.poles.iter().map(|z| z.re.abs())).collect();
-    let re = rigid.iter().copied().fold(0.5, f64::max) * 1.1;
     for (name, f) in [("poles.png", Format::Png), ("poles.svg", Format::Svg)] {
         let p = stage.path(name);
-        pole_map(
-            &p,
-            f,
-            &format!("{title}: closed-loop poles"),
-            &poles,
-            Some(((-re, 0.5), (-re.min(5.0), re.min(5.0)))),
-        )?;
+        pole_map(&p, f, &format!("{title}: closed-loop poles"), &poles, Some(pole_window(&poles)))?;
     }
     Ok(())
+}
+
+/// The window of a closed-loop pole map: every real part (at least 0.5 rad/s
+/// to the left), a little of the right half-plane, imaginary parts to ±5 rad/s
+/// at most, where the rigid poles are (roll-off poles beyond it are counted in
+/// the legend).
+pub fn pole_window(poles: &[PoleSeries]) -> ((f64, f64), (f64, f64)) {
+    let re = poles.iter().flat_map(|s| s.poles.iter().map(|z| z.re.abs())).fold(0.5, f64::max) * 1.1;
+    ((-re, 0.5), (-re.min(5.0), re.min(5.0)))
 }
 
 pub fn run(cli: &Cli, args: &StepsArgs) -> Result<()> {
@@ -158,4 +196,22 @@ pub fn run(cli: &Cli, args: &StepsArgs) -> Result<()> {
     }
     crate::commands::rmc::print_grid_summary(&g.metrics);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_the_ends_and_at_most_the_budget() {
+        let t: Vec<f64> = (0..1001).map(|i| i as f64 * 0.01).collect();
+        let g =
+            StepGrid { metrics: vec![], responses: vec![(t.clone(), [t.clone(), t.clone(), t.clone(), t.clone()])] };
+        let h = thinned(&g, 250);
+        let (tt, ys) = &h.responses[0];
+        assert!(tt.len() <= 250 + 1 && tt.len() > 200, "{}", tt.len());
+        assert_eq!(tt[0], 0.0);
+        assert_eq!(*tt.last().unwrap(), 10.0);
+        assert_eq!(tt, &ys[3], "the same samples of every curve");
+    }
 }

@@ -8,23 +8,23 @@ use std::fmt::Write as _;
 
 use analysis::plot::{panels, Format};
 use anyhow::Result;
+use models::{Trajectory, Vehicle};
 use serde::Serialize;
+use std::sync::Mutex;
 use synth::gains::GainSchedule;
 use synth::nflc::{Nflc, NflcConfig};
+use synth::progress::Progress;
 use synth::sim::campaign::TABLE_HEADER;
 use synth::sim::history::{six_panels, to_csv};
-use synth::sim::scenario::Scenario;
 use synth::sim::monte_carlo::{
     dispersed_scenario, markdown as monte_carlo_markdown, run_seed, CampaignId, Dispersions, MonteCarloFile,
     MonteCarloRun, Shard,
 };
+use synth::sim::scenario::Scenario;
 use synth::sim::{
     fly_campaign_with_progress, AutopilotPrototype, CampaignSettings, IndexReferences, MeasurementNoise,
     ModalAutopilot, RunRecord,
 };
-use synth::progress::Progress;
-use models::{Trajectory, Vehicle};
-use std::sync::Mutex;
 
 use crate::args::{AutopilotKind, Cli, ValidateArgs};
 use crate::commands::{vehicle_and_trajectory, UsageError};
@@ -100,10 +100,7 @@ fn autopilot(args: &ValidateArgs, vehicle: &Vehicle, tr: &Trajectory) -> Result<
     Ok(match (&args.gains, args.autopilot) {
         (Some(p), AutopilotKind::Rmc) => {
             let g = GainSchedule::from_file(p)?;
-            let id = format!(
-                "{} (design {}, vehicle {})",
-                g.name, g.provenance.design_hash, g.provenance.vehicle_hash
-            );
+            let id = format!("{} (design {}, vehicle {})", g.name, g.provenance.design_hash, g.provenance.vehicle_hash);
             (AutopilotPrototype::Rmc(Box::new(ModalAutopilot::new(g, tr.clone(), args.rate_hz)?)), Some(id))
         }
         _ => (
@@ -128,7 +125,10 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
     } else if let Some(n) = args.scenario {
         vec![Scenario::bundled(n).map_err(|e| usage(e.to_string()))?]
     } else if let Some(seed) = args.replay {
-        vec![Scenario { name: format!("dispersed run, seed {seed}"), ..dispersed_scenario(&Dispersions::default(), 0, seed) }]
+        vec![Scenario {
+            name: format!("dispersed run, seed {seed}"),
+            ..dispersed_scenario(&Dispersions::default(), 0, seed)
+        }]
     } else {
         let p = args.scenario_file.as_ref().expect("checked");
         let text = std::fs::read_to_string(p).map_err(|e| usage(format!("{}: cannot read: {e}", p.display())))?;
@@ -265,4 +265,58 @@ fn monte_carlo(args: &ValidateArgs, runs: usize, vehicle: &Vehicle, tr: &Traject
         println!("wrote {}", p.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use synth::sim::{indexes, FiguresOfMerit, RunStatus};
+
+    /// What `synth validate` writes is what `synth report --validation` reads.
+    #[test]
+    fn metrics_file_reads_back_in_the_report() {
+        let fom = FiguresOfMerit {
+            max_deflection_deg: 1.5,
+            consumption_deg_s: 20.0,
+            max_angular_error_deg: 0.3,
+            final_angular_error_deg: 0.01,
+            final_trajectory_error_m: 12.0,
+            max_qalpha_kpa_deg: 80.0,
+        };
+        let references = IndexReferences::default();
+        let metrics = MetricsFile {
+            autopilot: "rmc".into(),
+            rigid: false,
+            segments: 20,
+            rate_hz: 50.0,
+            t_start_s: 1.0,
+            t_end_s: 100.0,
+            references,
+            runs: vec![
+                RunRecord {
+                    scenario: 0,
+                    name: "nominal".into(),
+                    status: RunStatus::Ok,
+                    figures_of_merit: Some(fom),
+                    indexes: Some(indexes(&fom, &references)),
+                    history: Vec::new(),
+                },
+                RunRecord {
+                    scenario: 3,
+                    name: "gust".into(),
+                    status: RunStatus::Failed { t_s: 42.5, reason: "attitude error beyond 20 deg".into() },
+                    figures_of_merit: None,
+                    indexes: None,
+                    history: Vec::new(),
+                },
+            ],
+        };
+        let v: serde_json::Value = serde_json::from_str(&serde_json::to_string_pretty(&metrics).unwrap()).unwrap();
+        let r = synth::report::inputs::validation_from_value(std::path::Path::new("metrics.json"), &v).unwrap();
+        assert_eq!((r.segments, r.rigid, r.t_end_s), (20, false, 100.0));
+        assert_eq!(r.runs[0].figures_of_merit, Some(fom));
+        assert_eq!(r.runs[0].indexes, Some(indexes(&fom, &references)));
+        assert_eq!(r.runs[1].status, metrics.runs[1].status);
+        assert_eq!(r.runs[1].figures_of_merit, None);
+    }
 }

@@ -89,9 +89,10 @@ impl CampaignSettings {
                 bending_damping_scale: s.bending_damping_scale,
                 ..LauncherConfig::default()
             },
-            measurement_noise: self
-                .noise
-                .map(|n| MeasurementNoise { seed: s.noise_seed.unwrap_or_else(|| derive_seed(n.seed, &[u64::from(s.id)])), ..n }),
+            measurement_noise: self.noise.map(|n| MeasurementNoise {
+                seed: s.noise_seed.unwrap_or_else(|| derive_seed(n.seed, &[u64::from(s.id)])),
+                ..n
+            }),
             ..RunSettings::default()
         }
     }

@@ -78,7 +78,7 @@ pub fn run_seed(seed: u64, index: usize) -> u64 {
 
 /// Word mixed into a run's seed for its IMU noise, so that the noise stream
 /// is not the stream of its dispersions.
-const NOISE_WORD: u64 = 0x6e6f_6973_65;
+const NOISE_WORD: u64 = 0x006e_6f69_7365; // "noise" in ASCII
 
 /// The dispersed scenario of the run with seed `run_seed` (id `index`):
 /// every scalar drawn in a fixed order, then clamped into the ranges a
@@ -116,7 +116,12 @@ pub fn dispersed_scenario(d: &Dispersions, index: usize, run_seed: u64) -> Scena
             speed_m_s: vec![5.0 * wind_scale, 30.0 * wind_scale, 5.0 * wind_scale],
             direction: wind_direction,
         }),
-        gust: Some(GustSpec { start_s: gust_start, duration_s: 4.0, amplitude_m_s: gust_amplitude, direction: gust_direction }),
+        gust: Some(GustSpec {
+            start_s: gust_start,
+            duration_s: 4.0,
+            amplitude_m_s: gust_amplitude,
+            direction: gust_direction,
+        }),
         noise_seed: Some(derive_seed(run_seed, &[NOISE_WORD])),
     }
 }
@@ -476,7 +481,8 @@ mod tests {
         assert_eq!((tvc.mean, tvc.three_sigma, tvc.worst, tvc.worst_index, tvc.worst_seed), (2.0, 3.0, 3.0, 2, 102));
         let traj = &s.figures[4];
         // 1, 9, 4: mean 14/3, and the sample variance by its definition.
-        let var: f64 = ((1.0 - 14.0 / 3.0_f64).powi(2) + (9.0 - 14.0 / 3.0_f64).powi(2) + (4.0 - 14.0 / 3.0_f64).powi(2)) / 2.0;
+        let var: f64 =
+            ((1.0 - 14.0 / 3.0_f64).powi(2) + (9.0 - 14.0 / 3.0_f64).powi(2) + (4.0 - 14.0 / 3.0_f64).powi(2)) / 2.0;
         assert!((traj.mean - 14.0 / 3.0).abs() < 1e-15 && (traj.three_sigma - 3.0 * var.sqrt()).abs() < 1e-14);
         // Equal values everywhere: the first run is the worst.
         assert_eq!(s.figures[2].worst_index, 0);
