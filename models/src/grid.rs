@@ -40,6 +40,19 @@ impl ModelGrid {
         p0_deg_s: &[f64],
         kind: Kind,
     ) -> Result<Self, ModelError> {
+        Self::build_with_progress(vehicle, trajectory, t_s, p0_deg_s, kind, &|| {})
+    }
+
+    /// [`build`](Self::build), calling `flight_time_done` (from the worker threads) as the models of
+    /// each flight time are ready: the hook of a progress bar.
+    pub fn build_with_progress(
+        vehicle: &Vehicle,
+        trajectory: &Trajectory,
+        t_s: &[f64],
+        p0_deg_s: &[f64],
+        kind: Kind,
+        flight_time_done: &(dyn Fn() + Sync),
+    ) -> Result<Self, ModelError> {
         for &t in t_s {
             vehicle.check_time(t)?;
         }
@@ -59,6 +72,7 @@ impl ModelGrid {
                 scope.spawn(move || {
                     for (k, slot) in chunk.iter_mut().enumerate() {
                         *slot = Some(per_t(t_s[first + k]));
+                        flight_time_done();
                     }
                 });
             }

@@ -280,6 +280,9 @@ pub struct NflcArgs {
     /// Drift-loop gain, rad of attitude correction per m/s of lateral velocity (0: off).
     #[arg(long, value_name = "RAD_PER_M_S", default_value_t = 0.0, allow_negative_numbers = true)]
     pub drift_gain: f64,
+    /// End of the nominal run in the high-fidelity simulator (Figure 4-4; from 1 s), s.
+    #[arg(long, value_name = "S", default_value_t = 100.0, allow_negative_numbers = true)]
+    pub sim_t_end: f64,
 }
 
 #[derive(Debug, Args)]

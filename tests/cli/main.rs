@@ -880,7 +880,19 @@ fn export_bad_input_exits_2_and_writes_nothing() {
 #[test]
 fn nflc_writes_runs_figures_and_metrics() {
     let out = tmp("nflc");
-    let o = synth(&["nflc", "--out", out.to_str().unwrap(), "--t", "50", "--duration", "5", "--p0", "10"]);
+    let o = synth(&[
+        "nflc",
+        "--out",
+        out.to_str().unwrap(),
+        "--t",
+        "50",
+        "--duration",
+        "5",
+        "--p0",
+        "10",
+        "--sim-t-end",
+        "3",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     for stem in ["nominal", "roll_torque"] {
         let csv = std::fs::read_to_string(out.join(format!("{stem}.csv"))).unwrap();
@@ -904,11 +916,23 @@ fn nflc_writes_runs_figures_and_metrics() {
     // the nominal run holds P0; the torque spins the vehicle up from it
     assert!((m["nominal"]["final_roll_rate_deg_s"].as_f64().unwrap() - 10.0).abs() < 1e-9);
     assert!(m["roll_torque"]["final_roll_rate_deg_s"].as_f64().unwrap() > 10.0);
+    // Figure 4-4: the nominal run in the multibody simulator, 1 to 3 s, every 0.02 s
+    assert_eq!(m["validation"]["status"], "ok", "{}", m["validation"]);
+    // before the pitch kick (5 s) the law holds the vertical: small errors, a deflection within the stroke
+    let fom = &m["validation"]["figures_of_merit"];
+    assert!(fom["max_angular_error_deg"].as_f64().unwrap() < 1.0, "{fom}");
+    assert!((0.0..=5.73).contains(&fom["max_deflection_deg"].as_f64().unwrap()), "{fom}");
+    let csv = std::fs::read_to_string(out.join("validation_run0.csv")).unwrap();
+    assert!(csv.starts_with("t_s,theta_err_deg"), "{}", &csv[..60.min(csv.len())]);
+    assert!((100..=102).contains(&(csv.lines().count() - 1)), "{} samples", csv.lines().count() - 1);
+    for ext in ["png", "svg"] {
+        assert!(std::fs::metadata(out.join(format!("validation_run0.{ext}"))).unwrap().len() > 1000, "{ext}");
+    }
 }
 
 #[test]
 fn nflc_bad_arguments_exit_2_and_write_nothing() {
-    for (flag, value) in [("--duration", "-1"), ("--rate-hz", "300"), ("--t", "1000")] {
+    for (flag, value) in [("--duration", "-1"), ("--rate-hz", "300"), ("--t", "1000"), ("--sim-t-end", "0.5")] {
         let out = tmp(&format!("nflc-bad{flag}"));
         let o = synth(&["nflc", "--out", out.to_str().unwrap(), flag, value]);
         assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));

@@ -93,3 +93,23 @@ fn design_model_integrates_the_measured_angles() {
         assert!(zeros >= 2, "{kind:?}: {zeros} poles at 0");
     }
 }
+
+/// The progress hook of a grid build is called once per flight time, and the models are those of
+/// the plain build, bit for bit.
+#[test]
+fn grid_build_reports_each_flight_time_once() {
+    let v = Vehicle::embedded().unwrap();
+    let tr = Trajectory::integrate(&v).unwrap();
+    let (t, p0) = ([15.0, 35.0, 55.0, 75.0, 95.0], [0.0, 20.0]);
+    let ticks = std::sync::atomic::AtomicUsize::new(0);
+    let grid = ModelGrid::build_with_progress(&v, &tr, &t, &p0, Kind::Rigid, &|| {
+        ticks.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(ticks.into_inner(), t.len());
+    let plain = ModelGrid::build(&v, &tr, &t, &p0, Kind::Rigid).unwrap();
+    for (a, b) in grid.models.iter().zip(&plain.models) {
+        assert_eq!(a.ss.a, b.ss.a);
+        assert_eq!(a.ss.b, b.ss.b);
+    }
+}

@@ -81,6 +81,8 @@ pub struct Flight<'v> {
     pub gravity: bool,
     /// Aerodynamic loads on/off.
     pub aero_on: bool,
+    /// Thrust on/off (off for the conservation check).
+    pub thrust_on: bool,
     /// Interval of the stiffness recalibration in flight, s.
     pub calibration_interval_s: f64,
     last_calibration_s: f64,
@@ -102,6 +104,7 @@ impl<'v> Flight<'v> {
             frozen_time_s: None,
             gravity: true,
             aero_on: true,
+            thrust_on: true,
             calibration_interval_s: 5.0,
             last_calibration_s: f64::NEG_INFINITY,
         }
@@ -210,18 +213,20 @@ impl<'v> Flight<'v> {
                 }
             }
         }
-        // thrust through the pivot along the (misaligned) nozzle axis
-        let mp = v.mass_properties(self.mass_time(t_s));
-        let (tc, _) = delivered_thrust_n(mp.tc_vac_n, mp.ts_vac_n, atm.pressure_pa, v.geometry.nozzle_exit_area_m2);
-        let [ay, az] = self.env.thrust_misalignment_rad;
-        let dir = Vector3::new(1.0, az, -ay).normalize();
-        let f = dir * tc;
-        let at = Vector3::new(0.0, self.env.thrust_offset_m[0], self.env.thrust_offset_m[1]);
-        let m = at.cross(&f);
-        let nz = l.nozzle;
-        for k in 0..3 {
-            self.f_ext[nz][k] += m[k];
-            self.f_ext[nz][3 + k] += f[k];
+        if self.thrust_on {
+            // thrust through the pivot along the (misaligned) nozzle axis
+            let mp = v.mass_properties(self.mass_time(t_s));
+            let (tc, _) = delivered_thrust_n(mp.tc_vac_n, mp.ts_vac_n, atm.pressure_pa, v.geometry.nozzle_exit_area_m2);
+            let [ay, az] = self.env.thrust_misalignment_rad;
+            let dir = Vector3::new(1.0, az, -ay).normalize();
+            let f = dir * tc;
+            let at = Vector3::new(0.0, self.env.thrust_offset_m[0], self.env.thrust_offset_m[1]);
+            let m = at.cross(&f);
+            let nz = l.nozzle;
+            for k in 0..3 {
+                self.f_ext[nz][k] += m[k];
+                self.f_ext[nz][3 + k] += f[k];
+            }
         }
         self.f_ext[0][0] += self.env.roll_torque_n_m(t_s);
         Ok(out)

@@ -157,3 +157,74 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
     assert!(err_of[&("theta", 3)] < 0.10, "{err_of:?}");
     assert!(err_of[&("q", 3)] < 0.20, "{err_of:?}");
 }
+
+/// With gravity, aerodynamics, thrust and every damper off (structure and gimbal servo), the mass
+/// frozen and the actuators at rest, the flexible launcher (10 segments, the nozzle on its sprung
+/// gimbal) is a free conservative system: energy (kinetic plus joint springs) and spatial
+/// momentum are held to 1e-6 relative over 100 s. Started tumbling (body rates 0.05, 0.02,
+/// −0.03 rad/s) with bending rates in a first-mode shape. RK4 at 0.25 ms: measured, the energy
+/// drifts by 3.1e-7 (linearly in time: RK4's numerical damping of the oscillating joints); at the
+/// flight's 0.5 ms it drifts by 1.6e-6, the momenta by 1.4e-11 either way.
+#[test]
+fn sim_free_flexible_launcher_conserves_energy_and_momentum() {
+    use super::environment::Environment;
+    use super::flight::Flight;
+    use crate::multibody::energy::{kinetic_energy, potential_energy, spatial_momentum};
+    use crate::multibody::{Rk4, Workspace};
+    use crate::trajectory::Trajectory;
+    let v = Vehicle::embedded().unwrap();
+    let tr = Trajectory::integrate(&v).unwrap();
+    let t0 = 55.0;
+    let cfg = LauncherConfig {
+        segments: 10,
+        bending_damping_scale: 0.0,
+        nozzle: NozzleMount::Gimbal { omega_rad_s: 2.0 * std::f64::consts::PI * 15.0, damping_ratio: 0.0 },
+        ..LauncherConfig::default()
+    };
+    let l = Launcher::build(&v, t0, cfg, Vector3::zeros()).unwrap();
+    let mut f = Flight::new(&v, l, Environment::default());
+    f.frozen_time_s = Some(t0);
+    f.gravity = false;
+    f.aero_on = false;
+    f.thrust_on = false;
+    let mut x = f.initial_state(&tr, t0);
+    let (nq, nv) = (f.nq(), f.launcher.model.nv());
+    // The free joint's velocity [ω; v] first: tumbling, no translation.
+    x[nq..nq + 6].copy_from_slice(&[0.05, 0.02, -0.03, 0.0, 0.0, 0.0]);
+    let joints = nv - 6;
+    for k in 0..joints {
+        let shape = (std::f64::consts::PI * (k as f64 + 0.5) / joints as f64).sin();
+        x[nq + 6 + k] = 0.02 * shape;
+    }
+    // The actuators held where they start, so that the gimbal springs' anchors do not move.
+    let a = nq + nv;
+    f.command_rad = [x[a], x[a + 2]];
+    x[a + 1] = 0.0;
+    x[a + 3] = 0.0;
+    let mut ws = Workspace::new(&f.launcher.model);
+    let mut measure = |f: &Flight, x: &[f64]| {
+        let (q, vel) = (&x[..nq], &x[nq..nq + nv]);
+        let e = kinetic_energy(&f.launcher.model, &mut ws, q, vel).unwrap()
+            + potential_energy(&f.launcher.model, &mut ws, q).unwrap();
+        let h = spatial_momentum(&f.launcher.model, &mut ws, q, vel).unwrap();
+        (e, Vector3::new(h[0], h[1], h[2]), Vector3::new(h[3], h[4], h[5]))
+    };
+    let (e0, l0, p0) = measure(&f, &x);
+    assert!(e0 > 0.0 && l0.norm() > 0.0 && p0.norm() > 0.0);
+    let mut rk = Rk4::new(x.len());
+    let h = 2.5e-4;
+    let (mut worst_e, mut worst_l, mut worst_p) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for k in 0..400_000 {
+        f.step(&mut rk, t0 + k as f64 * h, &mut x, h).unwrap();
+        if k % 4_000 == 3_999 {
+            let (e, l, p) = measure(&f, &x);
+            worst_e = worst_e.max((e - e0).abs() / e0);
+            worst_l = worst_l.max((l - l0).norm() / l0.norm());
+            worst_p = worst_p.max((p - p0).norm() / p0.norm());
+        }
+    }
+    println!("100 s free flight: energy {worst_e:e}, angular momentum {worst_l:e}, linear momentum {worst_p:e}");
+    assert!(worst_e <= 1e-6, "energy drift {worst_e:e}");
+    assert!(worst_l <= 1e-6, "angular momentum drift {worst_l:e}");
+    assert!(worst_p <= 1e-6, "linear momentum drift {worst_p:e}");
+}

@@ -200,7 +200,7 @@ pub fn run(cli: &Cli, args: &MarginsArgs) -> Result<()> {
     let (vehicle, tr) = vehicle_and_trajectory(cli)?;
     let gains = GainSchedule::from_file(&args.grid.gains)?;
     let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
-    let grid = ModelGrid::build(&vehicle, &tr, &args.grid.t_s, &args.grid.p0_deg_s, kind)?;
+    let grid = crate::commands::build_grid(&vehicle, &tr, &args.grid.t_s, &args.grid.p0_deg_s, kind)?;
     let omega = log_grid(1e-3, 1e3, 2000);
     let json = MarginsJson {
         gains: args.grid.gains.display().to_string(),

@@ -37,6 +37,25 @@ pub fn vehicle_and_trajectory(cli: &Cli) -> Result<(Vehicle, Trajectory)> {
     Ok((v, tr))
 }
 
+/// The LILA3D grid of the flight times × roll rates, with a progress bar (one step per flight time)
+/// on a terminal.
+pub fn build_grid(
+    vehicle: &Vehicle,
+    tr: &Trajectory,
+    t_s: &[f64],
+    p0_deg_s: &[f64],
+    kind: models::Kind,
+) -> Result<models::ModelGrid, ModelError> {
+    let label = match kind {
+        models::Kind::Rigid => "rigid models",
+        models::Kind::Flexible => "flexible models",
+    };
+    let progress = std::sync::Mutex::new(synth::progress::Progress::new(label, t_s.len()));
+    models::ModelGrid::build_with_progress(vehicle, tr, t_s, p0_deg_s, kind, &|| {
+        progress.lock().unwrap_or_else(std::sync::PoisonError::into_inner).tick()
+    })
+}
+
 /// Exit status and hint for an error.
 pub fn classify(e: &anyhow::Error) -> (u8, Option<String>) {
     if let Some(d) = e.downcast_ref::<DataError>() {

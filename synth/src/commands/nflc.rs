@@ -8,6 +8,8 @@ use analysis::plot::{panels, Format, LineSeries, Panel};
 use anyhow::Result;
 use serde::Serialize;
 use synth::nflc::{simulate, FilterConfig, Nflc, NflcConfig, Sample, SimConfig, SimResult};
+use synth::sim::history::{six_panels, to_csv as history_csv};
+use synth::sim::{fly_campaign, AutopilotPrototype, CampaignSettings, IndexReferences, RunRecord, Scenario};
 
 use crate::args::{Cli, NflcArgs};
 use crate::commands::{vehicle_and_trajectory, UsageError};
@@ -47,11 +49,16 @@ struct MetricsFile {
     drift_gain_rad_per_m_s: f64,
     nominal: RunMetrics,
     roll_torque: RunMetrics,
+    /// Figure 4-4: scenario 0 in the multibody simulator, from 1 s to --sim-t-end.
+    validation: RunRecord,
 }
 
 fn usage(message: String, hint: &str) -> anyhow::Error {
     UsageError { message, hint: Some(hint.into()) }.into()
 }
+
+/// Start of the simulator run, s (as `synth validate`'s default).
+const SIM_T_START_S: f64 = 1.0;
 
 fn validate(args: &NflcArgs, data_range_s: (f64, f64)) -> Result<()> {
     let positive = [
@@ -83,6 +90,12 @@ fn validate(args: &NflcArgs, data_range_s: (f64, f64)) -> Result<()> {
         ));
     }
     let (lo, hi) = data_range_s;
+    if !(args.sim_t_end.is_finite() && args.sim_t_end > SIM_T_START_S && args.sim_t_end <= hi) {
+        return Err(usage(
+            format!("--sim-t-end {}: must lie in ({SIM_T_START_S}, {hi}] s", args.sim_t_end),
+            "the simulator run starts at 1 s and ends within the vehicle data",
+        ));
+    }
     if args.t_s < lo || args.t_s + args.duration > hi {
         return Err(usage(
             format!(
@@ -127,6 +140,26 @@ pub fn run(cli: &Cli, args: &NflcArgs) -> Result<()> {
     let (nominal, sat_n) = fly(&base)?;
     let torque_cfg = SimConfig { roll_torque_n_m: Some(args.roll_torque), ..base.clone() };
     let (torque, sat_t) = fly(&torque_cfg)?;
+    // Figure 4-4: the nominal validation run in the high-fidelity simulator, through the same
+    // Autopilot trait; the launcher is flexible with --flex, rigid otherwise (as the runs above).
+    let sim_settings = CampaignSettings {
+        t_start_s: SIM_T_START_S,
+        t_end_s: args.sim_t_end,
+        rigid: !args.flex,
+        segments: 20,
+        noise: None,
+        keep_history: true,
+    };
+    let validation = fly_campaign(
+        &vehicle,
+        &tr,
+        &[AutopilotPrototype::Nflc(Box::new(Nflc::new(config)))],
+        &[Scenario::bundled(0)?],
+        &sim_settings,
+        &IndexReferences::default(),
+    )?
+    .remove(0)
+    .remove(0);
 
     let metrics = MetricsFile {
         t0_s: args.t_s,
@@ -140,6 +173,7 @@ pub fn run(cli: &Cli, args: &NflcArgs) -> Result<()> {
         drift_gain_rad_per_m_s: args.drift_gain,
         nominal: metrics_of(&nominal, sat_n),
         roll_torque: metrics_of(&torque, sat_t),
+        validation,
     };
     let mut stage = Staging::new(&args.out)?;
     for (stem, res, title) in [
@@ -153,8 +187,19 @@ pub fn run(cli: &Cli, args: &NflcArgs) -> Result<()> {
             panels(&p, format, &title, 2, 2, &figs)?;
         }
     }
+    let v = &metrics.validation;
+    stage.write("validation_run0.csv", history_csv(&v.history).as_bytes())?;
+    if v.history.len() >= 2 {
+        let plant = if args.flex { "flexible" } else { "rigid" };
+        let title = format!("NFLC in the high-fidelity simulator, nominal run ({plant} launcher)");
+        for (ext, format) in [("png", Format::Png), ("svg", Format::Svg)] {
+            let p = stage.path(&format!("validation_run0.{ext}"));
+            panels(&p, format, &title, 3, 2, &six_panels(&v.history))?;
+        }
+    }
     stage.write("metrics.json", (serde_json::to_string_pretty(&metrics)? + "\n").as_bytes())?;
     let written = stage.commit()?;
+    println!("simulator, nominal run: {}", v.table_cells().replace(" | | | | | | | |", ""));
     for (name, m) in [("nominal", &metrics.nominal), ("roll torque", &metrics.roll_torque)] {
         println!(
             "{name}: max deflection {:.3} deg, max attitude error {:.3} deg, final error {:.4} deg, final P {:.2} deg/s",

@@ -2,7 +2,7 @@
 
 use analysis::plot::{pole_map, Format, PoleSeries};
 use anyhow::Result;
-use models::{Kind, ModelGrid};
+use models::Kind;
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -27,7 +27,7 @@ struct ModelPoles {
 pub fn run(cli: &Cli, args: &PolesArgs) -> Result<()> {
     let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
     let (vehicle, tr) = vehicle_and_trajectory(cli)?;
-    let grid = ModelGrid::build(&vehicle, &tr, &args.t_s, &args.p0_deg_s, kind)?;
+    let grid = crate::commands::build_grid(&vehicle, &tr, &args.t_s, &args.p0_deg_s, kind)?;
     let mut json = PolesJson { kind, models: Vec::new() };
     let mut by_p0: Vec<Vec<Complex64>> = vec![Vec::new(); args.p0_deg_s.len()];
     for (it, &t) in args.t_s.iter().enumerate() {

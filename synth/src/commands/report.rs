@@ -38,11 +38,11 @@ pub fn run(cli: &Cli, args: &ReportArgs) -> Result<()> {
     let (t_s, p0) = (&args.grid.t_s, &args.grid.p0_deg_s);
     let omega = log_grid(1e-3, 1e3, 2000);
 
-    let rigid_grid = ModelGrid::build(&vehicle, &trajectory, t_s, p0, Kind::Rigid)?;
+    let rigid_grid = crate::commands::build_grid(&vehicle, &trajectory, t_s, p0, Kind::Rigid)?;
     let steps = step_grid_on(&gains, &rigid_grid, &Spec::default())?;
     let rigid_margins = margins::margins_of(&gains, &rigid_grid, &vehicle, &omega)?;
     let flexible = if args.flex {
-        let grid = ModelGrid::build(&vehicle, &trajectory, t_s, p0, Kind::Flexible)?;
+        let grid = crate::commands::build_grid(&vehicle, &trajectory, t_s, p0, Kind::Flexible)?;
         let poles = closed_loop_poles(&gains, &grid)?;
         Some((poles, margins::margins_of(&gains, &grid, &vehicle, &omega)?))
     } else {

@@ -31,7 +31,7 @@ pub fn step_grid(
     p0: &[f64],
     spec: &Spec,
 ) -> Result<StepGrid> {
-    let grid = ModelGrid::build(vehicle, tr, t_s, p0, Kind::Rigid)?;
+    let grid = crate::commands::build_grid(vehicle, tr, t_s, p0, Kind::Rigid)?;
     step_grid_on(gains, &grid, spec)
 }
 

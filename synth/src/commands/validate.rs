@@ -113,6 +113,18 @@ fn autopilot(args: &ValidateArgs, vehicle: &Vehicle, tr: &Trajectory) -> Result<
     })
 }
 
+/// The launcher and time span of the arguments, with the noise and history policy given.
+fn campaign_settings(args: &ValidateArgs, noise: Option<MeasurementNoise>, keep_history: bool) -> CampaignSettings {
+    CampaignSettings {
+        t_start_s: args.t_start,
+        t_end_s: args.t_end,
+        rigid: args.rigid,
+        segments: args.segments,
+        noise,
+        keep_history,
+    }
+}
+
 pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
     let (vehicle, tr) = vehicle_and_trajectory(cli)?;
     validate(args, vehicle.time_range_s())?;
@@ -136,15 +148,8 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
     };
     let (autopilot, _) = autopilot(args, &vehicle, &tr)?;
     let references = IndexReferences::default();
-    let settings = CampaignSettings {
-        t_start_s: args.t_start,
-        t_end_s: args.t_end,
-        rigid: args.rigid,
-        segments: args.segments,
-        // A replayed Monte Carlo run flies with its noise (its scenario carries the noise seed).
-        noise: args.replay.map(MeasurementNoise::tactical),
-        keep_history: true,
-    };
+    // A replayed Monte Carlo run flies with its noise (its scenario carries the noise seed).
+    let settings = campaign_settings(args, args.replay.map(MeasurementNoise::tactical), true);
     let progress = Mutex::new(Progress::new("validate", scenarios.len()));
     let records = fly_campaign_with_progress(&vehicle, &tr, &[autopilot], &scenarios, &settings, &references, &|| {
         progress.lock().expect("progress").tick()
@@ -207,14 +212,7 @@ fn monte_carlo(args: &ValidateArgs, runs: usize, vehicle: &Vehicle, tr: &Traject
     let (autopilot, gains) = autopilot(args, vehicle, tr)?;
     let noise = MeasurementNoise::tactical(args.seed);
     let references = IndexReferences::default();
-    let settings = CampaignSettings {
-        t_start_s: args.t_start,
-        t_end_s: args.t_end,
-        rigid: args.rigid,
-        segments: args.segments,
-        noise: Some(noise),
-        keep_history: false,
-    };
+    let settings = campaign_settings(args, Some(noise), false);
     let campaign = CampaignId {
         runs,
         seed: args.seed,

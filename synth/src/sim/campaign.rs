@@ -19,7 +19,7 @@ use models::{Trajectory, Vehicle};
 use serde::Serialize;
 
 use super::imu_noise::MeasurementNoise;
-use super::metrics::{figures_of_merit, indexes, FiguresOfMerit, IndexReferences, Indexes};
+use super::metrics::{figure_values, figures_of_merit, indexes, FiguresOfMerit, IndexReferences, Indexes};
 use super::run::{run, RunSettings, RunStatus, Sample};
 use super::scenario::Scenario;
 use super::splitmix64::derive_seed;
@@ -192,17 +192,13 @@ impl RunRecord {
     /// [`TABLE_HEADER`]); a failed run gives its time and cause.
     pub fn table_cells(&self) -> String {
         match (&self.status, &self.figures_of_merit, &self.indexes) {
-            (RunStatus::Ok, Some(f), Some(i)) => format!(
-                "ok | {:.3} | {:.2} | {:.3} | {:.4} | {:.1} | {:.2} | {:.3} | {:.3}",
-                f.max_deflection_deg,
-                f.consumption_deg_s,
-                f.max_angular_error_deg,
-                f.final_angular_error_deg,
-                f.final_trajectory_error_m,
-                f.max_qalpha_kpa_deg,
-                i.consumption,
-                i.inaccuracy
-            ),
+            (RunStatus::Ok, Some(f), Some(i)) => {
+                // Decimals per column of TABLE_HEADER (metrics::FIGURES).
+                const DECIMALS: [usize; 8] = [3, 2, 3, 4, 1, 2, 3, 3];
+                let cells: Vec<String> =
+                    figure_values(f, i).iter().zip(DECIMALS).map(|(v, d)| format!("{v:.d$}")).collect();
+                format!("ok | {}", cells.join(" | "))
+            }
             (RunStatus::Failed { t_s, reason }, ..) => format!("failed at {t_s:.2} s: {reason} | | | | | | | |"),
             _ => "no samples | | | | | | | |".into(),
         }
@@ -212,6 +208,12 @@ impl RunRecord {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table's columns are the figures every summary uses, in order.
+    #[test]
+    fn sim_table_header_lists_the_figures() {
+        assert_eq!(TABLE_HEADER, format!("status | {}", super::super::metrics::FIGURES.join(" | ")));
+    }
 
     /// A run's noise seed depends on the campaign seed and the scenario
     /// only (the same for every autopilot, different between runs); the

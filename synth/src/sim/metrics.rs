@@ -81,6 +81,33 @@ pub fn indexes(f: &FiguresOfMerit, r: &IndexReferences) -> Indexes {
     }
 }
 
+/// The figures a run is judged by, in the order of every table: the six figures of merit of
+/// section 5.1, then the two indexes of Eq. 5-1.
+pub const FIGURES: [&str; 8] = [
+    "max TVC deg",
+    "consumption deg s",
+    "max ang err deg",
+    "final ang err deg",
+    "final traj err m",
+    "max q·α kPa deg",
+    "Consumption",
+    "Inaccuracy",
+];
+
+/// The values of [`FIGURES`] for one run.
+pub fn figure_values(f: &FiguresOfMerit, i: &Indexes) -> [f64; 8] {
+    [
+        f.max_deflection_deg,
+        f.consumption_deg_s,
+        f.max_angular_error_deg,
+        f.final_angular_error_deg,
+        f.final_trajectory_error_m,
+        f.max_qalpha_kpa_deg,
+        i.consumption,
+        i.inaccuracy,
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

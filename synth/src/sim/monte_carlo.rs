@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::campaign::RunRecord;
 use super::imu_noise::MeasurementNoise;
-use super::metrics::{FiguresOfMerit, IndexReferences, Indexes};
+use super::metrics::{figure_values, FiguresOfMerit, IndexReferences, Indexes, FIGURES};
 use super::run::RunStatus;
 use super::scenario::{Direction, GustSpec, Scenario, WindSpec};
 use super::splitmix64::{derive_seed, SplitMix64};
@@ -204,32 +204,6 @@ pub struct Statistics {
     pub flown: usize,
     pub failures: Vec<Failure>,
     pub figures: Vec<FigureStatistics>,
-}
-
-/// The figures summarised, in the order of the report: the six figures of
-/// merit of section 5.1, then the two indexes of Eq. 5-1.
-pub const FIGURES: [&str; 8] = [
-    "max TVC deg",
-    "consumption deg s",
-    "max ang err deg",
-    "final ang err deg",
-    "final traj err m",
-    "max q·α kPa deg",
-    "Consumption",
-    "Inaccuracy",
-];
-
-fn figure_values(f: &FiguresOfMerit, i: &Indexes) -> [f64; 8] {
-    [
-        f.max_deflection_deg,
-        f.consumption_deg_s,
-        f.max_angular_error_deg,
-        f.final_angular_error_deg,
-        f.final_trajectory_error_m,
-        f.max_qalpha_kpa_deg,
-        i.consumption,
-        i.inaccuracy,
-    ]
 }
 
 /// Statistics of the runs (in index order, so that the sums, and the
