@@ -52,7 +52,7 @@ pub fn run(cli: &Cli, args: &ReportArgs) -> Result<()> {
     // figures: drawn into the staging area (they are the Markdown twin's
     // files) and read back to be inlined in the HTML
     let mut stage = Staging::new(&args.out)?;
-    let name = &gains.name;
+    // Figure titles stay short (the table's name heads the report): a long name would be cut.
     let rigid_poles: Vec<ModelPoles> =
         steps.metrics.iter().map(|m| ModelPoles { t_s: m.t_s, p0_deg_s: m.p0_deg_s, poles: m.poles.clone() }).collect();
     let series = pole_series(&steps);
@@ -60,20 +60,12 @@ pub fn run(cli: &Cli, args: &ReportArgs) -> Result<()> {
         &mut stage,
         "poles_rigid.svg",
         "Closed-loop poles of the rigid models (zoom on |Im| ≤ 5 rad/s; poles outside are counted in the legend)",
-        |p| {
-            pole_map(
-                p,
-                Format::Svg,
-                &format!("{name}: closed-loop poles, rigid models"),
-                &series,
-                Some(pole_window(&series)),
-            )
-        },
+        |p| pole_map(p, Format::Svg, "Closed-loop poles, rigid models", &series, Some(pole_window(&series))),
     )?;
     let step_figure_data = thinned(&steps, STEP_FIGURE_POINTS);
     let step_fig =
         draw(&mut stage, "steps.svg", "θ and ψ for unit θ and ψ commands, every rigid grid model overlaid", |p| {
-            panels(p, Format::Svg, &format!("{name}: step responses"), 2, 2, &step_figure(&step_figure_data))
+            panels(p, Format::Svg, "Step responses", 2, 2, &step_figure(&step_figure_data))
         })?;
     let flexible = match flexible {
         Some((poles, margins)) => {
@@ -82,7 +74,7 @@ pub fn run(cli: &Cli, args: &ReportArgs) -> Result<()> {
                 &mut stage,
                 "poles_flexible.svg",
                 "Closed-loop poles of the flexible models (actuators, bending modes, roll-off)",
-                |p| pole_map(p, Format::Svg, &format!("{name}: closed-loop poles, flexible models"), &series, None),
+                |p| pole_map(p, Format::Svg, "Closed-loop poles, flexible models", &series, None),
             )?;
             Some(GridAnalysis { kind: "flexible".into(), poles, pole_map: map, margins: report_margins(margins) })
         }
