@@ -20,6 +20,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Once;
 
 use num_complex::Complex64;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -185,6 +186,65 @@ fn ensure_font() -> Result<(), PlotError> {
     }
 }
 
+/// A drawing area in pixel coordinates.
+type Area<DB> = DrawingArea<DB, Shift>;
+
+/// The two sizes of chart: a whole figure (pole map, scatter map) or one panel of a grid.
+#[derive(Clone, Copy)]
+enum ChartSize {
+    Figure,
+    Panel,
+}
+
+/// Axis titles, tick labels and grid lines of a chart, in the one style of every figure.
+fn draw_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    (x_label, y_label): (&str, &str),
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+    size: ChartSize,
+) -> Result<(), PlotError> {
+    let (desc, label, ticks) = match size {
+        ChartSize::Figure => (20, 16, 10),
+        ChartSize::Panel => (16, 14, 6),
+    };
+    let x_ticks = |v: &f64| tick_label(*v, x_range);
+    let y_ticks = |v: &f64| tick_label(*v, y_range);
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .axis_desc_style((FONT, desc))
+        .label_style((FONT, label))
+        .x_labels(ticks)
+        .y_labels(ticks)
+        .x_label_formatter(&x_ticks)
+        .y_label_formatter(&y_ticks)
+        .bold_line_style(BLACK.mix(0.15))
+        .light_line_style(BLACK.mix(0.05))
+        .draw()
+        .map_err(backend_error)
+}
+
+/// Splits `body` into the plot and, right of it, a legend column as wide as the longest of
+/// `labels` (17 px text) plus 50 px, clamped to `width_range` and to half the body: the legend
+/// then never hides a point.
+fn split_legend<'a, DB: DrawingBackend>(
+    body: &Area<DB>,
+    labels: impl Iterator<Item = &'a str>,
+    width_range: (u32, u32),
+) -> Result<(Area<DB>, Area<DB>), PlotError> {
+    let legend_font: TextStyle = (FONT, 17).into();
+    let mut text_width = 0;
+    for label in labels {
+        let (w, _) = body.estimate_text_size(label, &legend_font).map_err(backend_error)?;
+        text_width = text_width.max(w);
+    }
+    let (body_width, _) = body.dim_in_pixel();
+    let legend_width = (text_width + 50).clamp(width_range.0, width_range.1).min(body_width / 2);
+    Ok(body.split_horizontally(body_width - legend_width))
+}
+
 fn backend_error<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotError {
     PlotError::Backend(e.to_string())
 }
@@ -344,16 +404,8 @@ impl Figure for PoleMap<'_> {
 
         // The legend gets its own column right of the plot, so that it can
         // never hide a pole.
-        let legend_font: TextStyle = (FONT, 17).into();
         let labels: Vec<String> = self.series.iter().map(|s| self.legend_label(s)).collect();
-        let mut text_width = 0;
-        for label in &labels {
-            let (w, _) = body.estimate_text_size(label, &legend_font).map_err(backend_error)?;
-            text_width = text_width.max(w);
-        }
-        let (body_width, _) = body.dim_in_pixel();
-        let legend_width = (text_width + 50).clamp(140, 400).min(body_width / 2);
-        let (plot, legend) = body.split_horizontally(body_width - legend_width);
+        let (plot, legend) = split_legend(&body, labels.iter().map(String::as_str), (140, 400))?;
 
         let (x0, x1) = self.x_range;
         let (y0, y1) = self.y_range;
@@ -363,22 +415,13 @@ impl Figure for PoleMap<'_> {
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(backend_error)?;
-        let x_ticks = |v: &f64| tick_label(*v, self.x_range);
-        let y_ticks = |v: &f64| tick_label(*v, self.y_range);
-        chart
-            .configure_mesh()
-            .x_desc("Real part [rad/s]")
-            .y_desc("Imaginary part [rad/s]")
-            .axis_desc_style((FONT, 20))
-            .label_style((FONT, 16))
-            .x_labels(10)
-            .y_labels(10)
-            .x_label_formatter(&x_ticks)
-            .y_label_formatter(&y_ticks)
-            .bold_line_style(BLACK.mix(0.15))
-            .light_line_style(BLACK.mix(0.05))
-            .draw()
-            .map_err(backend_error)?;
+        draw_mesh(
+            &mut chart,
+            ("Real part [rad/s]", "Imaginary part [rad/s]"),
+            self.x_range,
+            self.y_range,
+            ChartSize::Figure,
+        )?;
 
         // The axes through the origin: the imaginary axis is the stability
         // boundary.
@@ -409,6 +452,7 @@ impl Figure for PoleMap<'_> {
         let (_, body_top) = legend.get_base_pixel();
         let top = plot_rows.start - body_top;
         let row = 26;
+        let legend_font: TextStyle = (FONT, 17).into();
         let text_style = legend_font.pos(Pos::new(HPos::Left, VPos::Center));
         for (i, label) in labels.iter().enumerate() {
             let y = top + 16 + row * i as i32;
@@ -417,7 +461,7 @@ impl Figure for PoleMap<'_> {
         }
         let bottom = top + 16 + row * (labels.len() as i32 - 1) + 16;
         legend
-            .draw(&Rectangle::new([(4, top), (legend_width as i32 - 12, bottom)], BLACK.mix(0.4)))
+            .draw(&Rectangle::new([(4, top), (legend.dim_in_pixel().0 as i32 - 12, bottom)], BLACK.mix(0.4)))
             .map_err(backend_error)?;
         Ok(())
     }
@@ -527,22 +571,7 @@ fn draw_panel<DB: DrawingBackend>(
         .y_label_area_size(66)
         .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
         .map_err(backend_error)?;
-    let x_ticks = |v: &f64| tick_label(*v, x_range);
-    let y_ticks = |v: &f64| tick_label(*v, y_range);
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_label.as_str())
-        .y_desc(panel.y_label.as_str())
-        .axis_desc_style((FONT, 16))
-        .label_style((FONT, 14))
-        .x_labels(6)
-        .y_labels(6)
-        .x_label_formatter(&x_ticks)
-        .y_label_formatter(&y_ticks)
-        .bold_line_style(BLACK.mix(0.15))
-        .light_line_style(BLACK.mix(0.05))
-        .draw()
-        .map_err(backend_error)?;
+    draw_mesh(&mut chart, (&panel.x_label, &panel.y_label), x_range, y_range, ChartSize::Panel)?;
     for (i, s) in panel.series.iter().enumerate() {
         let style = colour(i).stroke_width(2);
         let points = s.x.iter().copied().zip(s.y.iter().copied());

@@ -8,7 +8,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{backend_error, colour, render, tick_label, titled, Extent, Figure, Format, PlotError, FONT};
+use super::{
+    backend_error, colour, draw_mesh, render, split_legend, titled, ChartSize, Extent, Figure, Format, PlotError, FONT,
+};
 
 /// One point of a [`ScatterSeries`].
 #[derive(Debug, Clone, PartialEq)]
@@ -115,37 +117,14 @@ impl Figure for Scatter<'_> {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let body = titled(root, self.title, 26)?;
-        let (body_width, _) = body.dim_in_pixel();
-        let legend_font: TextStyle = (FONT, 17).into();
-        let mut text_width = 0;
-        for s in self.series {
-            let (w, _) = body.estimate_text_size(&s.label, &legend_font).map_err(backend_error)?;
-            text_width = text_width.max(w);
-        }
-        let legend_width = (text_width + 50).clamp(120, 300).min(body_width / 2);
-        let (plot, legend) = body.split_horizontally(body_width - legend_width);
+        let (plot, legend) = split_legend(&body, self.series.iter().map(|s| s.label.as_str()), (120, 300))?;
         let mut chart = ChartBuilder::on(&plot)
             .margin(20)
             .x_label_area_size(55)
             .y_label_area_size(80)
             .build_cartesian_2d(self.x_range.0..self.x_range.1, self.y_range.0..self.y_range.1)
             .map_err(backend_error)?;
-        let x_ticks = |v: &f64| tick_label(*v, self.x_range);
-        let y_ticks = |v: &f64| tick_label(*v, self.y_range);
-        chart
-            .configure_mesh()
-            .x_desc(self.x_label)
-            .y_desc(self.y_label)
-            .axis_desc_style((FONT, 20))
-            .label_style((FONT, 16))
-            .x_labels(10)
-            .y_labels(10)
-            .x_label_formatter(&x_ticks)
-            .y_label_formatter(&y_ticks)
-            .bold_line_style(BLACK.mix(0.15))
-            .light_line_style(BLACK.mix(0.05))
-            .draw()
-            .map_err(backend_error)?;
+        draw_mesh(&mut chart, (self.x_label, self.y_label), self.x_range, self.y_range, ChartSize::Figure)?;
         for (i, s) in self.series.iter().enumerate() {
             // series 0, 2, … as filled circles, 1, 3, … as filled triangles
             let style = colour(i).mix(0.9).filled();
@@ -190,6 +169,7 @@ impl Figure for Scatter<'_> {
         let (_, legend_top) = legend.get_base_pixel();
         let top = rows.start - legend_top;
         let row = 28;
+        let legend_font: TextStyle = (FONT, 17).into();
         let text_style = legend_font.pos(Pos::new(HPos::Left, VPos::Center));
         for (i, s) in self.series.iter().enumerate() {
             let y = top + 18 + row * i as i32;
@@ -204,7 +184,7 @@ impl Figure for Scatter<'_> {
         }
         let bottom = top + 18 + row * (self.series.len() as i32 - 1) + 18;
         legend
-            .draw(&Rectangle::new([(4, top), (legend_width as i32 - 12, bottom)], BLACK.mix(0.4)))
+            .draw(&Rectangle::new([(4, top), (legend.dim_in_pixel().0 as i32 - 12, bottom)], BLACK.mix(0.4)))
             .map_err(backend_error)?;
         Ok(())
     }
