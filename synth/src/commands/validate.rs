@@ -147,6 +147,7 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
         vec![Scenario::from_toml_str(&text, p)?]
     };
     let (autopilot, _) = autopilot(args, &vehicle, &tr)?;
+    let autopilot_name = autopilot.name();
     let references = IndexReferences::default();
     // A replayed Monte Carlo run flies with its noise (its scenario carries the noise seed).
     let settings = campaign_settings(args, args.replay.map(MeasurementNoise::tactical), true);
@@ -169,10 +170,7 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
         }
     }
     let metrics = MetricsFile {
-        autopilot: match args.autopilot {
-            AutopilotKind::Rmc => "rmc".into(),
-            AutopilotKind::Nflc => "nflc".into(),
-        },
+        autopilot: autopilot_name.into(),
         rigid: args.rigid,
         segments: settings.segments_flown(),
         rate_hz: args.rate_hz,
