@@ -5,12 +5,9 @@ use std::path::PathBuf;
 /// What went wrong while reading or checking a vehicle data file.
 #[derive(Debug, thiserror::Error)]
 pub enum DataError {
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    // Not a #[source]: the binary prints error chains, and the cause is in the message already.
+    #[error("{file}: cannot read: {cause}")]
+    Io { file: PathBuf, cause: std::io::Error },
     #[error("{file}: {message}")]
     Parse { file: PathBuf, message: String },
     #[error("{file}: key `{key}`: {problem} (value {value})")]

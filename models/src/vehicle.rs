@@ -407,8 +407,7 @@ impl Vehicle {
 
     /// Load and validate a vehicle file.
     pub fn from_file(path: &Path) -> Result<Self, DataError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| DataError::Io { file: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|cause| DataError::Io { file: path.to_path_buf(), cause })?;
         Self::from_toml_str(&text, path)
     }
 

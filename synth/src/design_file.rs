@@ -182,12 +182,9 @@ pub struct Design {
 /// A design file that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    // Not a #[source]: the binary prints error chains, and the cause is in the message already.
+    #[error("{file}: cannot read: {cause}")]
+    Io { file: PathBuf, cause: std::io::Error },
     #[error("{file}: {message}")]
     Parse { file: PathBuf, message: String },
     #[error("{file}: key `{key}`: {problem} (value {value})")]
@@ -197,7 +194,7 @@ pub enum DesignError {
 impl Design {
     pub fn from_file(path: &Path, time_range_s: (f64, f64)) -> Result<Self, DesignError> {
         let text =
-            std::fs::read_to_string(path).map_err(|source| DesignError::Io { file: path.to_path_buf(), source })?;
+            std::fs::read_to_string(path).map_err(|cause| DesignError::Io { file: path.to_path_buf(), cause })?;
         Self::from_toml_str(&text, path, time_range_s)
     }
 

@@ -107,12 +107,9 @@ pub struct GainSchedule {
 /// A gain file that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum GainError {
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    // Not a #[source]: the binary prints error chains, and the cause is in the message already.
+    #[error("{file}: cannot read: {cause}")]
+    Io { file: PathBuf, cause: std::io::Error },
     #[error("{file}: {message}")]
     Parse { file: PathBuf, message: String },
     #[error("{file}: key `{key}`: {problem}")]
@@ -187,8 +184,7 @@ impl GainSchedule {
 
     /// Read a gain table (`.toml` or `.json`) and validate it.
     pub fn from_file(path: &Path) -> Result<Self, GainError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| GainError::Io { file: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|cause| GainError::Io { file: path.to_path_buf(), cause })?;
         let parsed: Result<Self, String> = if path.extension().is_some_and(|e| e == "json") {
             serde_json::from_str(&text).map_err(|e| e.to_string())
         } else {

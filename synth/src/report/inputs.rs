@@ -13,12 +13,9 @@ use crate::sim::{FiguresOfMerit, Indexes, RunStatus};
 /// A `--mu` or `--validation` file that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    // Not a #[source]: the binary prints error chains, and the cause is in the message already.
+    #[error("{file}: cannot read: {cause}")]
+    Io { file: PathBuf, cause: std::io::Error },
     #[error("{file}: not valid JSON: {message}")]
     Syntax { file: PathBuf, message: String },
     #[error("{file}: key `{key}`: {problem}")]
@@ -158,7 +155,7 @@ impl<'a> At<'a> {
 }
 
 fn parse(file: &Path) -> Result<Value, InputError> {
-    let text = std::fs::read_to_string(file).map_err(|source| InputError::Io { file: file.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(file).map_err(|cause| InputError::Io { file: file.to_path_buf(), cause })?;
     serde_json::from_str(&text).map_err(|e| InputError::Syntax { file: file.to_path_buf(), message: e.to_string() })
 }
 
