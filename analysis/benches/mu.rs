@@ -6,6 +6,7 @@
 //! [-3,0] (e.g. aerodynamic, thrust, bending-frequency and slosh
 //! coefficients pulled out as δ I blocks). Target: under 20 ms.
 use analysis::mu::descent::{upper_bound_descent, DescentSettings};
+use analysis::mu::quasi_newton::upper_bound_quasi_newton;
 use analysis::mu::upper::upper_bound;
 use analysis::mu::{mu_bounds, BlockStructure, MuSettings};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -58,7 +59,18 @@ fn bench(cr: &mut Criterion) {
         fast.iterations,
         100.0 * (fast.value / full.upper - 1.0)
     );
+    let qn_settings = DescentSettings { max_iterations: 200, ..DescentSettings::default() };
+    let qn = upper_bound_quasi_newton(m.as_ref(), &s, &qn_settings).expect("quasi-Newton");
+    eprintln!(
+        "quasi-Newton bound {:.6} ({} iterations), {:.2} % above the SDP bound",
+        qn.value,
+        qn.iterations,
+        100.0 * (qn.value / full.upper - 1.0)
+    );
     let mut g = cr.benchmark_group("mu");
+    g.bench_function("upper_bound_quasi_newton_14x14_four_repeated_real", |bch| {
+        bch.iter(|| upper_bound_quasi_newton(black_box(m.as_ref()), &s, &qn_settings).expect("quasi-Newton"))
+    });
     g.bench_function("upper_bound_descent_14x14_four_repeated_real", |bch| {
         bch.iter(|| upper_bound_descent(black_box(m.as_ref()), &s, &DescentSettings::default()).expect("descent"))
     });

@@ -29,12 +29,17 @@ use faer::{c64, Mat};
 use serde::Serialize;
 
 use crate::freq::{log_grid, FrequencyEvaluator};
-use crate::mu::descent::{upper_bound_descent, DescentSettings};
+use crate::mu::descent::DescentSettings;
+use crate::mu::quasi_newton::upper_bound_quasi_newton;
 use crate::mu::{mu_bounds, BlockStructure, MuError, MuSettings};
 use crate::StateSpace;
 
-/// Largest Δ (rows) for which the D-G upper bound is the clarabel SDP; the descent bound beyond.
+/// Largest Δ (rows) for which the D-G upper bound is the clarabel SDP; the quasi-Newton bound beyond.
 pub const SDP_MAX_ROWS: usize = 8;
+
+/// The quasi-Newton D-G bound beyond [`SDP_MAX_ROWS`]: 200 L-BFGS steps reach within 0.1 % of
+/// what 1,500 do on the launcher's ridge (docs/mu.md).
+const QUASI_NEWTON: DescentSettings = DescentSettings { max_iterations: 200, rel_tol: 1e-9 };
 
 /// Failures of the margin computation.
 #[derive(Debug, thiserror::Error)]
@@ -193,9 +198,9 @@ fn margin(
         curve.push(MuPoint { omega_rad_s: w, lower, upper: b.upper, sdp: false });
     }
     // D-G upper bounds, highest balanced bound first, while it can still beat the best: the SDP
-    // (clarabel) for small Δ, the descent bound of `mu::descent` beyond (the SDP's dense KKT
-    // system costs seconds per solve from about 14 rows of Δ on).
-    // (The descent bound needs square blocks: anything else goes to the SDP.)
+    // (clarabel) for small Δ, the quasi-Newton bound of `mu::descent` beyond (the SDP's dense KKT
+    // system costs seconds per solve from about 14 rows of Δ on, 19 min at 28 rows).
+    // (The quasi-Newton bound needs square blocks: anything else goes to the SDP.)
     let use_sdp = blocks.delta_rows() <= SDP_MAX_ROWS || blocks.blocks().iter().any(|b| b.rows() != b.cols());
     let dg_upper = |w: f64| -> Result<(f64, f64, Mat<c64>), MarginError> {
         let m = evaluate(w)?;
@@ -204,7 +209,7 @@ fn margin(
                 mu_bounds(m.as_ref(), blocks, settings).map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
             Ok((b.upper, b.lower, b.delta))
         } else {
-            let up = upper_bound_descent(m.as_ref(), blocks, &DescentSettings::default())
+            let up = upper_bound_quasi_newton(m.as_ref(), blocks, &QUASI_NEWTON)
                 .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
             let low = mu_bounds(m.as_ref(), blocks, &MuSettings { balanced_only: true, ..settings.clone() })
                 .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;

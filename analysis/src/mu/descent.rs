@@ -21,7 +21,9 @@
 //! Why it exists: clarabel's interior point method factors a dense KKT system of the size of the
 //! LMI's svec (n(2n+1) for an n-row Δ), about 0.6 s per SDP at n = 14 and minutes at the launcher's
 //! n = 28 to 78; one descent step costs one n×n Hermitian eigen-decomposition. Only square blocks
-//! (repeated real and complex scalars, square full blocks) are handled.
+//! (repeated real and complex scalars, square full blocks) are handled. Where D must span many
+//! orders of magnitude this steepest descent stalls far above the optimum; [`super::quasi_newton`]
+//! is the tighter bound there, and starts from this one.
 
 use faer::{c64, Mat, MatRef, Par, Side};
 
@@ -79,7 +81,7 @@ fn pencil_all(m: MatRef<c64>, d: &Mat<c64>, g: &Mat<c64>) -> Option<(Vec<f64>, M
 
 /// The soft maximum f_τ = λ̄ + τ log Σ exp((λ_i − λ̄)/τ) of the pencil's eigenvalues, and its
 /// gradient in (D, G) projected on the structure (a smooth majorant of β², tight as τ → 0).
-fn soft_objective(
+pub(super) fn soft_objective(
     m: MatRef<c64>,
     blocks: &BlockStructure,
     d: &Mat<c64>,
@@ -209,6 +211,7 @@ pub fn upper_bound_descent(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mu::quasi_newton::upper_bound_quasi_newton;
 
     /// The gradient formula against central differences of β² along random Hermitian directions.
     #[test]
@@ -288,6 +291,20 @@ mod tests {
             // reference where its cost allows.
             let allowed = if case == 2 { 1.4 } else { 1.01 };
             assert!(fast.value <= sdp.upper * allowed, "descent {} vs SDP {}", fast.value, sdp.upper);
+            // The quasi-Newton bound (200 steps): measured 1.9 %, 0.1 % and 11 % above the SDP,
+            // and on case 2 tighter than steepest descent (0.550 against 0.668).
+            let qn = upper_bound_quasi_newton(m.as_ref(), &bs, &DescentSettings { max_iterations: 200, rel_tol: 1e-9 })
+                .unwrap();
+            println!("case {case}: quasi-Newton {:.6} in {} iterations", qn.value, qn.iterations);
+            assert!(qn.value >= sdp.lower * (1.0 - 1e-9), "quasi-Newton below the lower bound");
+            let allowed = [1.03, 1.01, 1.15][case];
+            assert!(qn.value <= sdp.upper * allowed, "quasi-Newton {} vs SDP {}", qn.value, sdp.upper);
+            if case == 2 {
+                assert!(qn.value < 0.9 * fast.value, "quasi-Newton {} vs descent {}", qn.value, fast.value);
+            }
+            // the returned scalings certify the returned value on M itself
+            let again = certify_upper_bound(m.as_ref(), qn.d.as_ref(), qn.d.as_ref(), qn.g.as_ref()).unwrap();
+            assert!((again - qn.value).abs() <= 1e-12 * qn.value, "{again} vs {}", qn.value);
         }
     }
 }

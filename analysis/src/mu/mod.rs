@@ -17,6 +17,7 @@
 pub mod balance;
 pub mod descent;
 pub mod lower;
+pub mod quasi_newton;
 pub mod structure;
 pub mod upper;
 
