@@ -12,8 +12,8 @@
 //! below γ on the whole interval (it is continuous and never equals γ there). Applied to the
 //! scaled system D M D⁻¹ with one constant diagonal D per interval (Osborne's, from an end of
 //! the interval), this turns the complex-µ (balanced) upper bound of a frequency grid into one
-//! that holds for every ω ≥ 0: a certified lower bound of k_max. The D-G bound of mixed µ needs
-//! a frequency-dependent G in the test and is not certified this way.
+//! that holds for every ω ≥ 0: a certified lower bound of k_max. The D-G bound of mixed µ is
+//! certified the same way with its own Hamiltonian in [`crate::interval_dg`].
 
 use faer::linalg::solvers::DenseSolveCore;
 use faer::{c64, Mat};

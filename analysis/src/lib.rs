@@ -9,6 +9,7 @@ pub mod expm;
 pub mod freq;
 pub mod interconnect;
 pub mod interval;
+pub mod interval_dg;
 pub mod lqr;
 pub mod margins;
 pub mod mu;

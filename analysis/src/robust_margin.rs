@@ -15,11 +15,13 @@
 //!   resolves every peak: the grid here is dense where peaks can be narrow (around every lightly
 //!   damped pole's frequency, bending modes included) and is refined around the highest peaks
 //!   until the upper bound stops growing. That lower margin is a grid result, and says so
-//!   ([`RobustMargin::grid_only`]). A second one holds for every ω: the balanced (D only)
-//!   bound certified on each grid interval by the Hamiltonian test ([`crate::interval`],
-//!   [`RobustMargin::k_max_lower_certified`]); it is more conservative, since without G the
-//!   real parameters count as complex. The D-G certificate (a frequency-dependent G in the
-//!   test) is not implemented.
+//!   ([`RobustMargin::grid_only`]). A second one holds for every ω
+//!   ([`RobustMargin::k_max_lower_certified`]): on each grid interval, the scalings of one of
+//!   its ends shown by a Hamiltonian test to bound µ on the whole interval, the better of two
+//!   certificates kept: the balanced (D only) bound ([`crate::interval`], the real parameters
+//!   counted as complex) and the D-G bound with the D and G computed at the ends
+//!   ([`crate::interval_dg`]; Osborne's D with G = 0 where none was). Where it reaches the grid
+//!   margin it replaces it, and `grid_only` is false.
 //!
 //! Speed: the cheap balanced bound σ̄(D M D⁻¹) ≥ µ_upper is computed at every frequency; the SDP
 //! upper bound only where the balanced bound exceeds the best certified value so far
@@ -29,6 +31,7 @@ use faer::{c64, Mat};
 use serde::Serialize;
 
 use crate::freq::{log_grid, FrequencyEvaluator};
+use crate::interval_dg::{certified_dg_upper, osborne_scalings, DgScalings};
 use crate::mu::descent::DescentSettings;
 use crate::mu::quasi_newton::upper_bound_quasi_newton;
 use crate::mu::{mu_bounds, BlockStructure, MuError, MuSettings};
@@ -78,12 +81,13 @@ pub struct RobustMargin {
     /// 1/µ_lower: the normalised parameter values that put a pole at ±j·critical_frequency.
     pub worst_delta: Vec<f64>,
     pub curve: Vec<MuPoint>,
-    /// The lower margin holds on the frequency grid (see the module comment).
+    /// The lower margin holds on the frequency grid only (see the module comment); false when
+    /// the certified margin reaches it, which then becomes `k_max_lower`.
     pub grid_only: bool,
-    /// A lower bound of k_max that holds between grid points too: 1 / the balanced
-    /// (complex-µ, D only) upper bound certified on every interval of the grid by the
-    /// Hamiltonian test ([`crate::interval`]). More conservative than `k_max_lower` (no G
-    /// scaling); None when an interval could not be certified.
+    /// A lower bound of k_max that holds between grid points too: 1 / the upper bound of µ
+    /// certified on every interval of the grid by a Hamiltonian test, the better of the
+    /// balanced (D only, [`crate::interval`]) and the D-G ([`crate::interval_dg`]) certificates;
+    /// None when an interval could not be certified by either.
     pub k_max_lower_certified: Option<f64>,
     /// Where µ's lower bound (k_max_upper) comes from: "Δ-space iteration" (`mu::lower`) or
     /// "parameter-space crossing" (given, [`KnownLower`]).
@@ -202,20 +206,26 @@ fn margin(
     // system costs seconds per solve from about 14 rows of Δ on, 19 min at 28 rows).
     // (The quasi-Newton bound needs square blocks: anything else goes to the SDP.)
     let use_sdp = blocks.delta_rows() <= SDP_MAX_ROWS || blocks.blocks().iter().any(|b| b.rows() != b.cols());
-    let dg_upper = |w: f64| -> Result<(f64, f64, Mat<c64>), MarginError> {
+    let dg_upper = |w: f64| -> Result<(f64, f64, Mat<c64>, DgScalings), MarginError> {
         let m = evaluate(w)?;
+        let mu_err = |source| MarginError::Mu { omega_rad_s: w, source };
         if use_sdp {
-            let b =
-                mu_bounds(m.as_ref(), blocks, settings).map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
-            Ok((b.upper, b.lower, b.delta))
+            let b = mu_bounds(m.as_ref(), blocks, settings).map_err(mu_err)?;
+            Ok((b.upper, b.lower, b.delta, DgScalings { d_w: b.d, d_z: b.d_z, g: b.g }))
         } else {
-            let up = upper_bound_quasi_newton(m.as_ref(), blocks, &QUASI_NEWTON)
-                .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
+            let up = upper_bound_quasi_newton(m.as_ref(), blocks, &QUASI_NEWTON).map_err(mu_err)?;
             let low = mu_bounds(m.as_ref(), blocks, &MuSettings { balanced_only: true, ..settings.clone() })
-                .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
-            Ok((up.value.min(low.upper), low.lower, low.delta))
+                .map_err(mu_err)?;
+            if up.value <= low.upper {
+                Ok((up.value, low.lower, low.delta, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
+            } else {
+                Ok((low.upper, low.lower, low.delta, DgScalings { d_w: low.d, d_z: low.d_z, g: low.g }))
+            }
         }
     };
+    // The scalings of every frequency where a D-G bound was computed (for the interval
+    // certificate below).
+    let mut scalings: Vec<(f64, DgScalings)> = Vec::new();
     let mut order: Vec<usize> = (0..curve.len()).collect();
     order.sort_by(|&i, &j| curve[j].upper.total_cmp(&curve[i].upper));
     let mut best_upper = best_lower.as_ref().map_or(0.0, |b| b.0);
@@ -223,7 +233,8 @@ fn margin(
         if curve[i].upper <= best_upper {
             break;
         }
-        let (upper, lower, delta) = dg_upper(curve[i].omega_rad_s)?;
+        let (upper, lower, delta, sc) = dg_upper(curve[i].omega_rad_s)?;
+        scalings.push((curve[i].omega_rad_s, sc));
         curve[i].upper = upper;
         curve[i].sdp = true;
         if lower > curve[i].lower {
@@ -250,7 +261,8 @@ fn margin(
             .map(|j| 0.5 * (curve[i].omega_rad_s + curve[j].omega_rad_s))
             .collect();
         for w in neighbours {
-            let (upper, lower, delta) = dg_upper(w)?;
+            let (upper, lower, delta, sc) = dg_upper(w)?;
+            scalings.push((w, sc));
             if upper > best_upper * 1.001 {
                 grew = true;
             }
@@ -266,18 +278,36 @@ fn margin(
         }
     }
     let omegas: Vec<f64> = curve.iter().map(|p| p.omega_rad_s).collect();
-    let certified = crate::interval::certified_balanced_upper(sys, blocks, &omegas)
+    let balanced = crate::interval::certified_balanced_upper(sys, blocks, &omegas)
         .map_err(|e| MarginError::Numerical(format!("interval certificate: {e}")))?;
+    // The D-G certificate: each interval with the scalings of its ends (Osborne's D where no
+    // D-G bound was computed); the better of the two certificates is kept (both are valid).
+    let grid_scalings: Vec<(f64, Option<DgScalings>)> =
+        omegas.iter().map(|&w| (w, scalings.iter().find(|(x, _)| *x == w).map(|(_, s)| s.clone()))).collect();
+    let fallback = |w: f64| -> Result<DgScalings, crate::interval::IntervalError> {
+        let m = response.eval_checked(w).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))?;
+        Ok(osborne_scalings(m.as_ref(), blocks))
+    };
+    let dg = certified_dg_upper(sys, &grid_scalings, &fallback)
+        .map_err(|e| MarginError::Numerical(format!("D-G interval certificate: {e}")))?;
+    let certified = match (balanced, dg) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
     let (mu_low, w_crit, delta) = best_lower.unwrap_or((0.0, 0.0, Mat::zeros(0, 0)));
     let worst_delta = (0..delta.nrows().min(delta.ncols())).map(|i| delta[(i, i)].re).collect();
+    let k_grid = if best_upper > 0.0 { 1.0 / best_upper } else { f64::INFINITY };
+    let k_certified = certified.map(|u| if u > 0.0 { 1.0 / u } else { f64::INFINITY });
+    // A certified margin at least the grid's makes the grid's redundant: it holds for every ω.
+    let certified_dominates = k_certified.is_some_and(|k| k >= k_grid);
     Ok(RobustMargin {
-        k_max_lower: if best_upper > 0.0 { 1.0 / best_upper } else { f64::INFINITY },
+        k_max_lower: if certified_dominates { k_certified.unwrap_or(k_grid) } else { k_grid },
         k_max_upper: if mu_low > 0.0 { 1.0 / mu_low } else { f64::INFINITY },
         critical_frequency_rad_s: w_crit,
         worst_delta,
         curve,
-        grid_only: true,
-        k_max_lower_certified: certified.map(|u| if u > 0.0 { 1.0 / u } else { f64::INFINITY }),
+        grid_only: !certified_dominates,
+        k_max_lower_certified: k_certified,
         lower_bound_method: if known.is_some() { "parameter-space crossing" } else { "Δ-space iteration" },
     })
 }
@@ -313,11 +343,12 @@ mod tests {
         assert!(margin.k_max_lower <= exact * (1.0 + 1e-6), "lower {} above exact {exact}", margin.k_max_lower);
         assert!(margin.k_max_upper >= exact * (1.0 - 1e-6), "upper {} below exact {exact}", margin.k_max_upper);
         assert!((margin.k_max_upper - margin.k_max_lower) / exact < 0.05, "gap {margin:?}");
-        // the interval-certified (balanced, D only) margin: valid everywhere, so not above the
-        // exact one, and far below it here (the real parameters treated as complex: 0.4986)
+        // the interval-certified margin: valid everywhere, so not above the exact one; with the
+        // D-G certificate (interval_dg) within 1 % of it (1.9925 measured), where the balanced
+        // (D only) certificate alone, the real parameters treated as complex, gives 0.4986
         let cert = margin.k_max_lower_certified.expect("every interval certified");
         println!("certified k_max ≥ {cert}");
-        assert!(cert <= exact * (1.0 + 1e-9) && cert > 0.0, "certified {cert}");
+        assert!(cert <= exact * (1.0 + 1e-9) && cert >= 0.99 * exact, "certified {cert}");
         // The worst case puts a pole on the imaginary axis.
         let d = &margin.worst_delta;
         let delta = [d[0], d[d.len() - 1]];

@@ -352,9 +352,10 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
     let mut md = format!(
         "# Robust stability margins of `{}` ({kind:?} models), worst first\n\nk_max: the factor by which the \
          parameter box can grow about its centre before a pole reaches the imaginary axis (≥ 1: the whole box \
-         is stable). Lower bound from the µ upper bound on the frequency grid, upper bound from a destabilising \
-         perturbation. Certified: the lower bound from the balanced (D only) µ bound, shown by the \
-         Hamiltonian test to hold between the grid's frequencies too.\n\n| T (s) | P0 (deg/s) | parameters | Δ blocks | fit error | k_max lower (grid) | k_max lower (certified) | k_max upper | brute force | ω crit (rad/s) | worst case | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         is stable). Lower bound from the µ upper bound on the frequency grid (or the certified one where it is \
+         higher), upper bound from a destabilising perturbation. Certified: the lower bound from the \
+         better of the balanced (D only) and the D-G µ bounds, shown by a Hamiltonian test to hold \
+         between the grid's frequencies too.\n\n| T (s) | P0 (deg/s) | parameters | Δ blocks | fit error | k_max lower | k_max lower (certified) | k_max upper | brute force | ω crit (rad/s) | worst case | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         args.gains.display()
     );
     for m in &table {

@@ -1,0 +1,269 @@
+//! The mixed-µ (D-G) upper bound certified between grid frequencies: the Hamiltonian test for a
+//! constant (D, G) over an interval.
+//!
+//! For scalings (D_w, D_z, G) and a level β, the D-G certificate at ω is the Hermitian matrix
+//!
+//!   Φ_β(jω) = M(jω)* D_z M(jω) + j(G M(jω) − M(jω)* G*) − β² D_w  ≺ 0
+//!
+//! (Fan, Tits & Doyle 1991; [`crate::mu::certify_upper_bound`] gives the smallest β it proves).
+//! Φ_β(jω) = [M; I]* Π [M; I] with Π = [[D_z, −jG*], [jG, −β² D_w]], a Popov function of the
+//! state-space M(s) = C (sI − A)⁻¹ B + D_m. It is singular at jω exactly when jω is an
+//! eigenvalue of the (complex) Hamiltonian matrix
+//!
+//!   H = [ A − B R⁻¹ S*      B R⁻¹ B*         ]   Q = C* D_z C,  S = C* (D_z D_m − jG*),
+//!       [ Q − S R⁻¹ S*      −A* + S R⁻¹ B*   ]   R = Φ_β(∞) = D_m* D_z D_m + j(G D_m − D_m* G*) − β² D_w,
+//!
+//! (eliminate u from jωx = Ax + Bu, jωλ = −A*λ + Qx + Su, 0 = −B*λ + S*x + Ru; the same
+//! construction as the bounded-real Hamiltonian of Boyd, Balakrishnan & Kabamba 1989, with the
+//! quadratic form Π in place of γ²I − G*G). So with Φ_β ≺ 0 at one end of an interval and no
+//! eigenvalue jω of H inside it, Φ_β stays negative definite on the whole interval: β bounds µ
+//! at every frequency of it, with the real parameters' G, where the balanced (D only)
+//! certificate of [`crate::interval`] treats them as complex.
+
+use faer::{c64, Mat, MatRef};
+
+use crate::freq::FrequencyEvaluator;
+use crate::interval::IntervalError;
+use crate::mu::certify_upper_bound;
+use crate::StateSpace;
+
+/// Scalings (D_w, D_z, G) of the D-G certificate, as the bounds of [`crate::mu`] return them.
+#[derive(Clone, Debug)]
+pub struct DgScalings {
+    pub d_w: Mat<c64>,
+    pub d_z: Mat<c64>,
+    pub g: Mat<c64>,
+}
+
+fn complex(x: &Mat<f64>) -> Mat<c64> {
+    Mat::from_fn(x.nrows(), x.ncols(), |i, j| c64::new(x[(i, j)], 0.0))
+}
+
+fn inverse(x: &Mat<c64>) -> Result<Mat<c64>, IntervalError> {
+    use faer::linalg::solvers::DenseSolveCore;
+    let y = x.partial_piv_lu().inverse();
+    if x.nrows() > 0 && !y.norm_l2().is_finite() {
+        return Err(IntervalError::Numerical("R = Φ_β(∞) is singular".into()));
+    }
+    Ok(y)
+}
+
+/// The smallest β the scalings prove at ω (ω = ∞: at M(∞) = D_m).
+fn level_at(ev: &FrequencyEvaluator, sys: &StateSpace, s: &DgScalings, w: f64) -> Result<f64, IntervalError> {
+    let m = if w.is_finite() {
+        ev.eval_checked(w).map_err(|e| IntervalError::Numerical(e.to_string()))?
+    } else {
+        complex(&sys.d)
+    };
+    certify_upper_bound(m.as_ref(), s.d_w.as_ref(), s.d_z.as_ref(), s.g.as_ref())
+        .map_err(|e| IntervalError::Numerical(format!("D-G certificate at ω = {w}: {e}")))
+}
+
+/// The frequencies ω ≥ 0 where Φ_β(jω) is singular for these scalings (the imaginary
+/// eigenvalues of H, taken with a generous tolerance: a spurious one only makes a certificate
+/// more cautious). β must be above the level the scalings prove at ω = ∞ (R ≺ 0).
+pub fn dg_crossing_frequencies(
+    sys: &StateSpace,
+    ev: &FrequencyEvaluator,
+    s: &DgScalings,
+    beta: f64,
+) -> Result<Vec<f64>, IntervalError> {
+    let n = sys.a.nrows();
+    let j = c64::new(0.0, 1.0);
+    let (a, b, c, dm) = (complex(&sys.a), complex(&sys.b), complex(&sys.c), complex(&sys.d));
+    let gstar = s.g.adjoint().to_owned();
+    let b2 = beta * beta;
+    let r = dm.adjoint() * &s.d_z * &dm + (&s.g * &dm - dm.adjoint() * &gstar) * faer::Scale(j)
+        - &s.d_w * faer::Scale(c64::new(b2, 0.0));
+    let ri = inverse(&r)?;
+    let q = c.adjoint() * &s.d_z * &c;
+    let sm = c.adjoint() * (&s.d_z * &dm - &gstar * faer::Scale(j));
+    let h11 = &a - &b * &ri * sm.adjoint();
+    let h12 = &b * &ri * b.adjoint();
+    let h21 = &q - &sm * &ri * sm.adjoint();
+    let h22 = &sm * &ri * b.adjoint() - a.adjoint();
+    let h = Mat::from_fn(2 * n, 2 * n, |i, k| match (i < n, k < n) {
+        (true, true) => h11[(i, k)],
+        (true, false) => h12[(i, k - n)],
+        (false, true) => h21[(i - n, k)],
+        (false, false) => h22[(i - n, k - n)],
+    });
+    let scale = h.norm_l2().max(1.0);
+    let eig =
+        h.eigenvalues().map_err(|e| IntervalError::Numerical(format!("eigenvalues of the D-G Hamiltonian: {e:?}")))?;
+    // An eigenvalue jω is a crossing at ω (signed: Π is complex, so Φ at −ω is another
+    // matrix). Near the axis (|Re| up to 1e-6 ‖H‖): a crossing if the scalings' level there is
+    // within 1e-4 of β; on it to round-off: a crossing.
+    let near = |w: f64| level_at(ev, sys, s, w).map(|l| (l - beta).abs() <= 1e-4 * beta).unwrap_or(true);
+    let mut w: Vec<f64> = eig
+        .iter()
+        .filter(|z| z.im >= -1e-12 * scale)
+        .filter(|z| {
+            z.re.abs() <= 1e-9 * scale.max(z.norm())
+                || (z.re.abs() <= 1e-6 * scale.max(z.norm()) && near(z.im.max(0.0)))
+        })
+        .map(|z| z.im.max(0.0))
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs().max(1e-12));
+    Ok(w)
+}
+
+/// The smallest level β, at most `max_tries` raises above the levels the scalings prove at the
+/// ends (and at ω = ∞), that they prove on all of [lo, hi] (hi may be +∞); None if none was.
+pub fn certify_dg_interval(
+    sys: &StateSpace,
+    ev: &FrequencyEvaluator,
+    s: &DgScalings,
+    lo: f64,
+    hi: f64,
+    max_tries: usize,
+) -> Result<Option<f64>, IntervalError> {
+    let mut beta = level_at(ev, sys, s, lo)?.max(level_at(ev, sys, s, hi)?).max(level_at(ev, sys, s, f64::INFINITY)?)
+        * (1.0 + 1e-6)
+        + 1e-300;
+    let mut slack = 1e-6;
+    for _ in 0..max_tries {
+        let inside: Vec<f64> =
+            dg_crossing_frequencies(sys, ev, s, beta)?.into_iter().filter(|&w| w >= lo && w <= hi).collect();
+        if inside.is_empty() {
+            return Ok(Some(beta));
+        }
+        // The level exceeds β between crossings: raise β to the largest level at their
+        // midpoints (Bruinsma & Steinbuch's two-step iteration, as in crate::interval).
+        let mut cuts = vec![lo];
+        cuts.extend(&inside);
+        cuts.push(if hi.is_finite() { hi } else { 2.0 * inside.last().copied().unwrap_or(lo).max(1.0) });
+        let mut top = beta;
+        for pair in cuts.windows(2) {
+            let mid = if pair[0] > 0.0 { (pair[0] * pair[1]).sqrt() } else { 0.5 * pair[1] };
+            top = top.max(level_at(ev, sys, s, mid)?);
+        }
+        beta = top * (1.0 + slack);
+        slack *= 2.0;
+    }
+    Ok(None)
+}
+
+/// sup over ω ≥ 0 of a D-G upper bound of µ(M(jω)) certified between the points of `grid`
+/// (sorted, from 0; each with the scalings computed there, if any): on each interval the
+/// scalings of either end, the better kept; `fallback(ω)` gives scalings where a point has
+/// none (e.g. Osborne's D with G = 0). None if an interval could not be certified.
+pub fn certified_dg_upper(
+    sys: &StateSpace,
+    grid: &[(f64, Option<DgScalings>)],
+    fallback: &dyn Fn(f64) -> Result<DgScalings, IntervalError>,
+) -> Result<Option<f64>, IntervalError> {
+    let ev = FrequencyEvaluator::new(sys).map_err(|e| IntervalError::Numerical(e.to_string()))?;
+    let scalings = |k: usize| -> Result<DgScalings, IntervalError> {
+        match &grid[k].1 {
+            Some(s) => Ok(s.clone()),
+            None => fallback(grid[k].0),
+        }
+    };
+    let mut worst = 0.0_f64;
+    for k in 0..grid.len() {
+        let lo = grid[k].0;
+        let hi = grid.get(k + 1).map_or(f64::INFINITY, |p| p.0);
+        let mut ends = vec![scalings(k)?];
+        if k + 1 < grid.len() {
+            ends.push(scalings(k + 1)?);
+        }
+        let mut best: Option<f64> = None;
+        for s in &ends {
+            // scalings that fail on this interval (R not negative definite, no level found)
+            // leave it to the other end's
+            if let Ok(Some(b)) = certify_dg_interval(sys, &ev, s, lo, hi, 30) {
+                best = Some(best.map_or(b, |x| x.min(b)));
+            }
+            // below the worst interval so far: the other end cannot change the supremum
+            if best.is_some_and(|b| b <= worst) {
+                break;
+            }
+        }
+        match best {
+            Some(b) => worst = worst.max(b),
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(worst))
+}
+
+/// Osborne's block scaling at M(jω) as D-G scalings with G = 0 (the balanced bound's), in
+/// whichever orientation proves the lower level at M.
+pub fn osborne_scalings(m: MatRef<c64>, blocks: &crate::mu::BlockStructure) -> DgScalings {
+    let d = crate::mu::balance::osborne_block_scaling(m, blocks, 50);
+    let offs = blocks.offsets();
+    let (nw, nz) = (blocks.delta_rows(), blocks.delta_cols());
+    let with = |pow: f64| {
+        let mut d_w = Mat::<c64>::zeros(nw, nw);
+        let mut d_z = Mat::<c64>::zeros(nz, nz);
+        for (i, b) in blocks.blocks().iter().enumerate() {
+            let (wo, zo) = offs[i];
+            for k in 0..b.rows() {
+                d_w[(wo + k, wo + k)] = c64::new(d[i].powf(pow), 0.0);
+            }
+            for k in 0..b.cols() {
+                d_z[(zo + k, zo + k)] = c64::new(d[i].powf(pow), 0.0);
+            }
+        }
+        DgScalings { d_w, d_z, g: Mat::zeros(nw, nz) }
+    };
+    let level =
+        |s: &DgScalings| certify_upper_bound(m, s.d_w.as_ref(), s.d_z.as_ref(), s.g.as_ref()).unwrap_or(f64::INFINITY);
+    let (plus, minus) = (with(2.0), with(-2.0));
+    if level(&plus) <= level(&minus) {
+        plus
+    } else {
+        minus
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// M(s) = ω²/(s² + 2ζωs + ω²) with one real scalar block, D = 1 and a constant G = g: the
+    /// level is √(|M|² − 2g Im M) (scalar Φ = |M|² + j g (M − M̄) − β²). Every crossing the
+    /// Hamiltonian reports lies where that level equals β, a dense sweep changes sign exactly
+    /// there, and the certified level of an interval is at least the sweep's maximum on it.
+    #[test]
+    fn dg_crossings_are_where_the_level_meets_beta() {
+        let (w0, z, g) = (3.0, 0.1, 0.8);
+        let sys = StateSpace::unnamed(
+            Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [-w0 * w0, -2.0 * z * w0]][i][j]),
+            Mat::from_fn(2, 1, |i, _| [0.0, w0 * w0][i]),
+            Mat::from_fn(1, 2, |_, j| [1.0, 0.0][j]),
+            Mat::zeros(1, 1),
+        )
+        .unwrap();
+        let ev = FrequencyEvaluator::new(&sys).unwrap();
+        let s = DgScalings {
+            d_w: Mat::from_fn(1, 1, |_, _| c64::new(1.0, 0.0)),
+            d_z: Mat::from_fn(1, 1, |_, _| c64::new(1.0, 0.0)),
+            g: Mat::from_fn(1, 1, |_, _| c64::new(g, 0.0)),
+        };
+        let level = |w: f64| {
+            let m = ev.eval_checked(w).unwrap()[(0, 0)];
+            (m.norm_sqr() - 2.0 * g * m.im).max(0.0).sqrt()
+        };
+        // the closed form against the certificate's own level
+        for w in [0.5, 2.9, 3.1, 7.0] {
+            assert!((level(w) - level_at(&ev, &sys, &s, w).unwrap()).abs() < 1e-12 * level(w));
+        }
+        let sweep: Vec<(f64, f64)> =
+            (0..20_000).map(|k| 1e-2 * 1e4f64.powf(k as f64 / 19_999.0)).map(|w| (w, level(w))).collect();
+        let peak = sweep.iter().map(|p| p.1).fold(0.0, f64::max);
+        let beta = 0.6 * peak;
+        let crossings = dg_crossing_frequencies(&sys, &ev, &s, beta).unwrap();
+        let sign_changes = sweep.windows(2).filter(|p| (p[0].1 - beta).signum() != (p[1].1 - beta).signum()).count();
+        println!("peak {peak}, β {beta}: crossings {crossings:?}, sweep sign changes {sign_changes}");
+        assert_eq!(crossings.len(), sign_changes, "{crossings:?}");
+        for &w in &crossings {
+            assert!((level(w) - beta).abs() < 1e-8 * beta, "level {} at {w} against β {beta}", level(w));
+        }
+        let cert = certify_dg_interval(&sys, &ev, &s, 0.0, f64::INFINITY, 30).unwrap().unwrap();
+        println!("certified {cert} against the sweep's {peak}");
+        assert!(cert >= peak * (1.0 - 1e-9) && cert <= peak * 1.001, "{cert} against {peak}");
+    }
+}
