@@ -145,48 +145,96 @@ pub fn certify_dg_interval(
     Ok(None)
 }
 
+/// One interval of [`certified_dg_upper`] with the scalings of its ends and its certified level.
+struct Piece {
+    lo: f64,
+    hi: f64,
+    s_lo: DgScalings,
+    s_hi: Option<DgScalings>,
+    /// The certified level on [lo, hi] (∞ if neither end's scalings certified it) and the
+    /// larger of the levels the ends' own scalings prove there.
+    level: f64,
+    ends: f64,
+    /// The certified level of the interval this one was split from (∞ for a grid interval).
+    cap: f64,
+}
+
+impl Piece {
+    /// What is certified on [lo, hi]: its own level, or its parent's if lower.
+    fn effective(&self) -> f64 {
+        self.level.min(self.cap)
+    }
+}
+
+/// How [`certified_dg_upper`] refines: `scalings_at(ω)` computes D-G scalings at a new
+/// frequency (an optimised bound), used on the interval that holds the supremum while its
+/// certified level is more than `tolerance` above its ends' levels, at most `budget` times.
+pub struct Refinement<'a> {
+    pub scalings_at: &'a dyn Fn(f64) -> Result<DgScalings, IntervalError>,
+    pub budget: usize,
+    pub tolerance: f64,
+}
+
 /// sup over ω ≥ 0 of a D-G upper bound of µ(M(jω)) certified between the points of `grid`
 /// (sorted, from 0; each with the scalings computed there, if any): on each interval the
 /// scalings of either end, the better kept; `fallback(ω)` gives scalings where a point has
-/// none (e.g. Osborne's D with G = 0). None if an interval could not be certified.
+/// none (e.g. Osborne's D with G = 0). The interval holding the supremum is split at its
+/// midpoint, with new scalings there, while that tightens it ([`Refinement`]). None if an
+/// interval could not be certified.
 pub fn certified_dg_upper(
     sys: &StateSpace,
     grid: &[(f64, Option<DgScalings>)],
     fallback: &dyn Fn(f64) -> Result<DgScalings, IntervalError>,
+    refinement: &Refinement,
 ) -> Result<Option<f64>, IntervalError> {
     let ev = FrequencyEvaluator::new(sys).map_err(|e| IntervalError::Numerical(e.to_string()))?;
+    let certify = |lo: f64, hi: f64, s_lo: DgScalings, s_hi: Option<DgScalings>| -> Result<Piece, IntervalError> {
+        let mut level = f64::INFINITY;
+        for s in std::iter::once(&s_lo).chain(s_hi.as_ref()) {
+            // scalings that fail on this interval (R not negative definite, no level found)
+            // leave it to the other end's
+            if let Ok(Some(b)) = certify_dg_interval(sys, &ev, s, lo, hi, 30) {
+                level = level.min(b);
+            }
+        }
+        let mut ends = level_at(&ev, sys, &s_lo, lo)?;
+        if let Some(s) = &s_hi {
+            ends = ends.max(level_at(&ev, sys, s, hi)?);
+        }
+        Ok(Piece { lo, hi, s_lo, s_hi, level, ends, cap: f64::INFINITY })
+    };
     let scalings = |k: usize| -> Result<DgScalings, IntervalError> {
         match &grid[k].1 {
             Some(s) => Ok(s.clone()),
             None => fallback(grid[k].0),
         }
     };
-    let mut worst = 0.0_f64;
+    let mut pieces = Vec::with_capacity(grid.len() + refinement.budget);
     for k in 0..grid.len() {
-        let lo = grid[k].0;
         let hi = grid.get(k + 1).map_or(f64::INFINITY, |p| p.0);
-        let mut ends = vec![scalings(k)?];
-        if k + 1 < grid.len() {
-            ends.push(scalings(k + 1)?);
+        let s_hi = if k + 1 < grid.len() { Some(scalings(k + 1)?) } else { None };
+        pieces.push(certify(grid[k].0, hi, scalings(k)?, s_hi)?);
+    }
+    for _ in 0..refinement.budget {
+        let Some(i) = (0..pieces.len()).max_by(|&a, &b| pieces[a].effective().total_cmp(&pieces[b].effective())) else {
+            break;
+        };
+        let p = &pieces[i];
+        if !p.hi.is_finite() || p.effective() <= p.ends * (1.0 + refinement.tolerance) || p.hi - p.lo <= 1e-9 * p.hi {
+            break;
         }
-        let mut best: Option<f64> = None;
-        for s in &ends {
-            // scalings that fail on this interval (R not negative definite, no level found)
-            // leave it to the other end's
-            if let Ok(Some(b)) = certify_dg_interval(sys, &ev, s, lo, hi, 30) {
-                best = Some(best.map_or(b, |x| x.min(b)));
-            }
-            // below the worst interval so far: the other end cannot change the supremum
-            if best.is_some_and(|b| b <= worst) {
-                break;
-            }
-        }
-        match best {
-            Some(b) => worst = worst.max(b),
-            None => return Ok(None),
+        let mid = if p.lo > 0.0 { (p.lo * p.hi).sqrt() } else { 0.5 * p.hi };
+        let s_mid = (refinement.scalings_at)(mid)?;
+        let cap = p.effective();
+        let p = pieces.swap_remove(i);
+        for mut half in [certify(p.lo, mid, p.s_lo, Some(s_mid.clone()))?, certify(mid, p.hi, s_mid, p.s_hi)?] {
+            // the parent's certificate still holds on each half
+            half.cap = cap;
+            pieces.push(half);
         }
     }
-    Ok(Some(worst))
+    let worst = pieces.iter().map(Piece::effective).fold(0.0, f64::max);
+    Ok(worst.is_finite().then_some(worst))
 }
 
 /// Osborne's block scaling at M(jω) as D-G scalings with G = 0 (the balanced bound's), in

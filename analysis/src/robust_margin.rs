@@ -31,7 +31,7 @@ use faer::{c64, Mat};
 use serde::Serialize;
 
 use crate::freq::{log_grid, FrequencyEvaluator};
-use crate::interval_dg::{certified_dg_upper, osborne_scalings, DgScalings};
+use crate::interval_dg::{certified_dg_upper, osborne_scalings, DgScalings, Refinement};
 use crate::mu::descent::DescentSettings;
 use crate::mu::quasi_newton::upper_bound_quasi_newton;
 use crate::mu::{mu_bounds, BlockStructure, MuError, MuSettings};
@@ -43,6 +43,10 @@ pub const SDP_MAX_ROWS: usize = 8;
 /// The quasi-Newton D-G bound beyond [`SDP_MAX_ROWS`]: 200 L-BFGS steps reach within 0.1 % of
 /// what 1,500 do on the launcher's ridge (docs/mu.md).
 const QUASI_NEWTON: DescentSettings = DescentSettings { max_iterations: 200, rel_tol: 1e-9 };
+
+/// New frequencies (each one D-G bound) the interval certificate may add where its supremum
+/// sits on an interval it bounds loosely.
+const CERTIFICATE_REFINEMENTS: usize = 16;
 
 /// Failures of the margin computation.
 #[derive(Debug, thiserror::Error)]
@@ -288,7 +292,11 @@ fn margin(
         let m = response.eval_checked(w).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))?;
         Ok(osborne_scalings(m.as_ref(), blocks))
     };
-    let dg = certified_dg_upper(sys, &grid_scalings, &fallback)
+    let scalings_at = |w: f64| -> Result<DgScalings, crate::interval::IntervalError> {
+        dg_upper(w).map(|r| r.3).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))
+    };
+    let refinement = Refinement { scalings_at: &scalings_at, budget: CERTIFICATE_REFINEMENTS, tolerance: 0.01 };
+    let dg = certified_dg_upper(sys, &grid_scalings, &fallback, &refinement)
         .map_err(|e| MarginError::Numerical(format!("D-G interval certificate: {e}")))?;
     let certified = match (balanced, dg) {
         (Some(a), Some(b)) => Some(a.min(b)),
