@@ -206,7 +206,7 @@ fn margin(
         curve.push(MuPoint { omega_rad_s: w, lower, upper: b.upper, sdp: false });
     }
     // D-G upper bounds, highest balanced bound first, while it can still beat the best: the SDP
-    // (clarabel) for small Δ, the quasi-Newton bound of `mu::descent` beyond (the SDP's dense KKT
+    // (clarabel) for small Δ, the quasi-Newton bound of `mu::quasi_newton` beyond (the SDP's dense KKT
     // system costs seconds per solve from about 14 rows of Δ on, 19 min at 28 rows).
     // (The quasi-Newton bound needs square blocks: anything else goes to the SDP.)
     let use_sdp = blocks.delta_rows() <= SDP_MAX_ROWS || blocks.blocks().iter().any(|b| b.rows() != b.cols());
