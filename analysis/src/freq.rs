@@ -87,7 +87,8 @@ pub struct FrequencyEvaluator {
     modal: Option<Modal>,
 }
 
-fn to_complex(x: &Mat<f64>) -> Mat<Complex64> {
+/// A real matrix as a complex one.
+pub(crate) fn to_complex(x: &Mat<f64>) -> Mat<Complex64> {
     Mat::from_fn(x.nrows(), x.ncols(), |i, j| Complex64::new(x[(i, j)], 0.0))
 }
 

@@ -22,7 +22,7 @@
 
 use faer::{c64, Mat, MatRef};
 
-use crate::freq::FrequencyEvaluator;
+use crate::freq::{to_complex, FrequencyEvaluator};
 use crate::interval::IntervalError;
 use crate::mu::certify_upper_bound;
 use crate::StateSpace;
@@ -33,10 +33,6 @@ pub struct DgScalings {
     pub d_w: Mat<c64>,
     pub d_z: Mat<c64>,
     pub g: Mat<c64>,
-}
-
-fn complex(x: &Mat<f64>) -> Mat<c64> {
-    Mat::from_fn(x.nrows(), x.ncols(), |i, j| c64::new(x[(i, j)], 0.0))
 }
 
 fn inverse(x: &Mat<c64>) -> Result<Mat<c64>, IntervalError> {
@@ -53,7 +49,7 @@ fn level_at(ev: &FrequencyEvaluator, sys: &StateSpace, s: &DgScalings, w: f64) -
     let m = if w.is_finite() {
         ev.eval_checked(w).map_err(|e| IntervalError::Numerical(e.to_string()))?
     } else {
-        complex(&sys.d)
+        to_complex(&sys.d)
     };
     certify_upper_bound(m.as_ref(), s.d_w.as_ref(), s.d_z.as_ref(), s.g.as_ref())
         .map_err(|e| IntervalError::Numerical(format!("D-G certificate at ω = {w}: {e}")))
@@ -70,7 +66,7 @@ pub fn dg_crossing_frequencies(
 ) -> Result<Vec<f64>, IntervalError> {
     let n = sys.a.nrows();
     let j = c64::new(0.0, 1.0);
-    let (a, b, c, dm) = (complex(&sys.a), complex(&sys.b), complex(&sys.c), complex(&sys.d));
+    let (a, b, c, dm) = (to_complex(&sys.a), to_complex(&sys.b), to_complex(&sys.c), to_complex(&sys.d));
     let gstar = s.g.adjoint().to_owned();
     let b2 = beta * beta;
     let r = dm.adjoint() * &s.d_z * &dm + (&s.g * &dm - dm.adjoint() * &gstar) * faer::Scale(j)
@@ -237,34 +233,10 @@ pub fn certified_dg_upper(
     Ok(worst.is_finite().then_some(worst))
 }
 
-/// Osborne's block scaling at M(jω) as D-G scalings with G = 0 (the balanced bound's), in
-/// whichever orientation proves the lower level at M.
+/// Osborne's block scaling at M(jω) as D-G scalings with G = 0 (the balanced bound's).
 pub fn osborne_scalings(m: MatRef<c64>, blocks: &crate::mu::BlockStructure) -> DgScalings {
-    let d = crate::mu::balance::osborne_block_scaling(m, blocks, 50);
-    let offs = blocks.offsets();
-    let (nw, nz) = (blocks.delta_rows(), blocks.delta_cols());
-    let with = |pow: f64| {
-        let mut d_w = Mat::<c64>::zeros(nw, nw);
-        let mut d_z = Mat::<c64>::zeros(nz, nz);
-        for (i, b) in blocks.blocks().iter().enumerate() {
-            let (wo, zo) = offs[i];
-            for k in 0..b.rows() {
-                d_w[(wo + k, wo + k)] = c64::new(d[i].powf(pow), 0.0);
-            }
-            for k in 0..b.cols() {
-                d_z[(zo + k, zo + k)] = c64::new(d[i].powf(pow), 0.0);
-            }
-        }
-        DgScalings { d_w, d_z, g: Mat::zeros(nw, nz) }
-    };
-    let level =
-        |s: &DgScalings| certify_upper_bound(m, s.d_w.as_ref(), s.d_z.as_ref(), s.g.as_ref()).unwrap_or(f64::INFINITY);
-    let (plus, minus) = (with(2.0), with(-2.0));
-    if level(&plus) <= level(&minus) {
-        plus
-    } else {
-        minus
-    }
+    let (d_w, d_z) = crate::mu::balance::osborne_dg_scaling(m, blocks, 50);
+    DgScalings { g: Mat::zeros(d_w.nrows(), d_z.nrows()), d_w, d_z }
 }
 
 #[cfg(test)]

@@ -8,9 +8,10 @@
 //! scaled block is a_ij d_i / d_j. Osborne's iteration minimises the
 //! Frobenius norm Σ a_ij² d_i² / d_j² one d_i at a time; the minimiser in
 //! u = d_i² of u R + C / u is u = √(C / R).
-use faer::{c64, MatRef};
+use faer::{c64, Mat, MatRef, Side};
 
 use super::structure::BlockStructure;
+use super::upper::whitened_pencil;
 
 /// Per-block scaling d_i > 0 (normalised to max 1).
 pub fn osborne_block_scaling(m: MatRef<c64>, blocks: &BlockStructure, sweeps: usize) -> Vec<f64> {
@@ -48,10 +49,49 @@ pub fn osborne_block_scaling(m: MatRef<c64>, blocks: &BlockStructure, sweeps: us
     d.iter().map(|x| x / top).collect()
 }
 
+/// Osborne's scaling as the D of the D-G bound with G = 0: D_w = diag(d_i^{±2} I) on Δ's w
+/// rows, D_z the same on its z columns, in whichever orientation gives the lower top
+/// eigenvalue of the pencil (M* D_z M, D_w) (the start of the descent bounds, and the
+/// scalings of the interval certificate where no D-G bound was computed).
+pub fn osborne_dg_scaling(m: MatRef<c64>, blocks: &BlockStructure, sweeps: usize) -> (Mat<c64>, Mat<c64>) {
+    let d = osborne_block_scaling(m, blocks, sweeps);
+    let offs = blocks.offsets();
+    let (nw, nz) = (blocks.delta_rows(), blocks.delta_cols());
+    let with = |pow: f64| {
+        let mut d_w = Mat::<c64>::zeros(nw, nw);
+        let mut d_z = Mat::<c64>::zeros(nz, nz);
+        for (i, b) in blocks.blocks().iter().enumerate() {
+            let (wo, zo) = offs[i];
+            for k in 0..b.rows() {
+                d_w[(wo + k, wo + k)] = c64::new(d[i].powf(pow), 0.0);
+            }
+            for k in 0..b.cols() {
+                d_z[(zo + k, zo + k)] = c64::new(d[i].powf(pow), 0.0);
+            }
+        }
+        (d_w, d_z)
+    };
+    let top = |(d_w, d_z): &(Mat<c64>, Mat<c64>)| -> f64 {
+        let g = Mat::<c64>::zeros(nw, nz);
+        whitened_pencil(m, d_w.as_ref(), d_z.as_ref(), g.as_ref())
+            .ok()
+            .and_then(|(k, _)| k.self_adjoint_eigen(Side::Lower).ok())
+            .map(|e| (0..nw).map(|i| e.S().column_vector()[i].re).collect::<Vec<f64>>())
+            .filter(|l| l.iter().all(|x| x.is_finite()))
+            .and_then(|l| l.last().copied())
+            .unwrap_or(f64::INFINITY)
+    };
+    let (plus, minus) = (with(2.0), with(-2.0));
+    if top(&plus) <= top(&minus) {
+        plus
+    } else {
+        minus
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::Mat;
 
     #[test]
     fn mu_osborne_balances_a_two_by_two_to_the_geometric_mean() {

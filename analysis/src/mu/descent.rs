@@ -27,7 +27,7 @@
 
 use faer::{c64, Mat, MatRef, Par, Side};
 
-use super::balance::osborne_block_scaling;
+use super::balance::osborne_dg_scaling;
 use super::structure::{Block, BlockStructure};
 use super::upper::whitened_pencil;
 use super::{certify_upper_bound, MuError};
@@ -141,24 +141,9 @@ pub fn upper_bound_descent(
     if m.ncols() != n || blocks.blocks().iter().any(|b| b.rows() != b.cols()) {
         return Err(MuError::InvalidStructure("the descent bound handles square blocks only".into()));
     }
-    let offs = blocks.offsets();
     // Start: Osborne's balancing, D = diag(d_i² I), whichever orientation certifies lower.
-    let scale = osborne_block_scaling(m, blocks, 50);
-    let diag = |pow: f64| {
-        let mut d = Mat::<c64>::zeros(n, n);
-        for (bi, b) in blocks.blocks().iter().enumerate() {
-            for k in 0..b.rows() {
-                let at = offs[bi].0 + k;
-                d[(at, at)] = c64::new(scale[bi].powf(pow), 0.0);
-            }
-        }
-        d
-    };
+    let (mut d, _) = osborne_dg_scaling(m, blocks, 50);
     let mut g = Mat::<c64>::zeros(n, n);
-    let (d_plus, d_minus) = (diag(2.0), diag(-2.0));
-    let b_plus = pencil_top(m, &d_plus, &g).map(|t| t.0).unwrap_or(f64::INFINITY);
-    let b_minus = pencil_top(m, &d_minus, &g).map(|t| t.0).unwrap_or(f64::INFINITY);
-    let mut d = if b_plus <= b_minus { d_plus } else { d_minus };
     let (top0, _, _) = pencil_top(m, &d, &g)
         .ok_or_else(|| MuError::Linalg { what: "descent start", detail: "D not positive definite".into() })?;
     let (mut best, mut best_d, mut best_g) = (top0, d.clone(), g.clone());
