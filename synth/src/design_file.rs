@@ -30,6 +30,8 @@ struct RawDesign {
     #[serde(default)]
     classic: bool,
     #[serde(default)]
+    mirror_p0: bool,
+    #[serde(default)]
     iteration: RawIteration,
     #[serde(default)]
     rolloff: Option<RawRollOff>,
@@ -202,6 +204,9 @@ pub struct Design {
     pub grid_p0_deg_s: Vec<f64>,
     /// The classic decoupled structure of Eq. 4-38: each row sees only its plane.
     pub classic: bool,
+    /// `mirror_p0`: the table evaluates K at |P0| and mirrors its cross-plane gains for P0 < 0
+    /// (`gains::Mirror`); treated models then have P0 ≥ 0.
+    pub mirror_p0: bool,
     /// Passes of the (Mu-µ) iteration after the initial design (Figure 4-5).
     pub max_iterations: usize,
     /// What step B.1 ranks the models by.
@@ -420,6 +425,15 @@ impl Design {
                 "the classic structure (classic = true) is designed plane by plane on the rigid design model",
             ));
         }
+        if raw.mirror_p0 {
+            if let Some((i, m)) = models.iter().enumerate().find(|(_, m)| m.p0_deg_s < 0.0) {
+                return Err(bad(
+                    &format!("model[{i}].p0_deg_s"),
+                    &m.p0_deg_s,
+                    "with mirror_p0 = true the table at P0 < 0 is the mirror image of the one at |P0|: treat the model at |P0| instead",
+                ));
+            }
+        }
         if let Some(r) = &raw.robustness {
             if let Err((key, value)) = r.check() {
                 let why = if key == "cna" { "must lie in (0, 1)" } else { "must be a finite number above 0" };
@@ -456,6 +470,7 @@ impl Design {
             grid_t_s: raw.analysis.t_s,
             grid_p0_deg_s: raw.analysis.p0_deg_s,
             classic: raw.classic,
+            mirror_p0: raw.mirror_p0,
             max_iterations: raw.iteration.max_iterations,
             criteria,
             rolloff,
@@ -509,6 +524,11 @@ mod tests {
         let e = refused("min_damping = 0.05", "min_damping = 0.05\nsettle = 3", "settle");
         assert!(e.contains("unknown field"), "{e}");
         refused("p0_deg_s = 20.0", "p0_deg_s = nan", "model[0].p0_deg_s");
+        let e = load(&format!("mirror_p0 = true\n{}", STEP1.replace("p0_deg_s = 20.0", "p0_deg_s = -20.0")))
+            .expect_err("a treated model at negative roll rate with the mirror")
+            .to_string();
+        assert!(e.contains("model[0].p0_deg_s") && e.contains("-20") && e.contains("mirror_p0"), "{e}");
+        assert!(load(&format!("mirror_p0 = true\n{STEP1}")).unwrap().mirror_p0);
         let e = load(&format!("{STEP1}\n[rolloff]\nomega_rad_s = -3.0\ndamping_ratio = 0.5\n"))
             .expect_err("negative roll-off frequency")
             .to_string();

@@ -4,6 +4,8 @@
 //! K(δ) = K0 + Σ_i δ_i K_i (Eq. 4-35, 4-41, 4-43) and each scheduling
 //! variable δ_i = clamp((x_i − offset) / scale, lo, hi), x_i the roll rate
 //! P0 (deg/s, optionally its absolute value) or the flight time T (s).
+//! A table with a `mirror` evaluates K at |P0| and, for P0 < 0, changes the
+//! sign of the gains that join the two planes ([`Mirror`]).
 //! Matrices are row-major, inputs × measurements. The same content is
 //! written as TOML and as a JSON twin.
 
@@ -80,6 +82,23 @@ pub struct RollOff {
     pub damping_ratio: f64,
 }
 
+/// The launcher's mirror symmetry in roll rate.
+///
+/// The vehicle is axisymmetric and flies in its pitch plane: seen in the mirror y → −y, the
+/// plant at roll rate −P0 is the plant at +P0 with v, r, ψ, ∫ψ and the yaw deflection of
+/// opposite sign (p and r are pseudovector components). So K(−P0) = S_u K(P0) S_y with S = −1
+/// on those channels and +1 elsewhere: the gains within a plane are even in P0, those across
+/// the planes odd. A schedule in |P0| alone makes every gain even, and the cross-plane gains
+/// meant for +P0 then add coupling at −P0 (docs/rmc-results.md). With a mirror, K is evaluated
+/// at |P0| and, for P0 < 0, entry (i, j) changes sign when exactly one of input i and
+/// measurement j is named here.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mirror {
+    pub flip_inputs: Vec<String>,
+    pub flip_measurements: Vec<String>,
+}
+
 /// A self-scheduled static output-feedback gain table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -99,6 +118,9 @@ pub struct GainSchedule {
     pub k2: Option<Vec<Vec<f64>>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolloff: Option<RollOff>,
+    /// K(−P0) = S_u K(|P0|) S_y when present (see [`Mirror`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mirror: Option<Mirror>,
     #[serde(default)]
     pub treated: Vec<TreatedModel>,
     pub provenance: Provenance,
@@ -122,18 +144,38 @@ impl GainSchedule {
         [&self.k1, &self.k2].into_iter().flatten().collect()
     }
 
-    /// K(δ(P0, T)), inputs × measurements.
+    /// K(δ(P0, T)), inputs × measurements; with a [`Mirror`], S_u K(|P0|) S_y for P0 < 0.
     pub fn eval(&self, p0_deg_s: f64, t_s: f64) -> Vec<Vec<f64>> {
+        let p0 = if self.mirror.is_some() { p0_deg_s.abs() } else { p0_deg_s };
         let mut k = self.k0.clone();
         for (var, term) in self.schedule.iter().zip(self.terms()) {
-            let d = var.delta(p0_deg_s, t_s);
+            let d = var.delta(p0, t_s);
             for (row, trow) in k.iter_mut().zip(term) {
                 for (x, t) in row.iter_mut().zip(trow) {
                     *x += d * t;
                 }
             }
         }
+        if p0_deg_s < 0.0 {
+            if let Some(signs) = self.mirror_signs() {
+                for (row, srow) in k.iter_mut().zip(&signs) {
+                    for (x, s) in row.iter_mut().zip(srow) {
+                        *x *= s;
+                    }
+                }
+            }
+        }
         k
+    }
+
+    /// The signs of S_u K S_y entry by entry (−1 where exactly one of the input and the
+    /// measurement is mirrored), when the table has a mirror.
+    pub fn mirror_signs(&self) -> Option<Vec<Vec<f64>>> {
+        let m = self.mirror.as_ref()?;
+        let flips =
+            |names: &[String], which: &[String]| -> Vec<bool> { names.iter().map(|n| which.contains(n)).collect() };
+        let (fu, fy) = (flips(&self.inputs, &m.flip_inputs), flips(&self.measurements, &m.flip_measurements));
+        Some(fu.iter().map(|&a| fy.iter().map(|&b| if a != b { -1.0 } else { 1.0 }).collect()).collect())
     }
 
     /// Check dimensions, finiteness and the schedule against the matrices.
@@ -178,6 +220,16 @@ impl GainSchedule {
         }
         if let Some(r) = &self.rolloff {
             crate::rolloff::check(r).map_err(|e| bad("rolloff", crate::rolloff::problem(e)))?;
+        }
+        if let Some(mirror) = &self.mirror {
+            for (key, names, known) in [
+                ("mirror.flip_inputs", &mirror.flip_inputs, &self.inputs),
+                ("mirror.flip_measurements", &mirror.flip_measurements, &self.measurements),
+            ] {
+                if let Some(n) = names.iter().find(|n| !known.contains(n)) {
+                    return Err(bad(key, format!("`{n}` is not one of {known:?}")));
+                }
+            }
         }
         Ok(())
     }
@@ -258,6 +310,7 @@ mod tests {
             k1: Some(vec![vec![0.5; 3], vec![-0.5; 3]]),
             k2: Some(vec![vec![1.0; 3], vec![2.0; 3]]),
             rolloff: None,
+            mirror: None,
             treated: vec![],
             provenance: Provenance {
                 tool: "synth".into(),
@@ -281,6 +334,34 @@ mod tests {
         // clamping: P0 = 100 gives δP0 = 1, T = 5 gives δt = 0
         let k = g.eval(100.0, 5.0);
         assert!((k[0][1] - 2.5).abs() < 1e-15);
+    }
+
+    /// K(−P0) = S_u K(|P0|) S_y: the entries joining a mirrored and an unmirrored channel change
+    /// sign, the others keep it, and P0 ≥ 0 is untouched.
+    #[test]
+    fn a_mirror_flips_the_cross_plane_gains_at_negative_roll_rate() {
+        let plain = sample();
+        let mut g = sample();
+        g.mirror = Some(Mirror { flip_inputs: vec!["eps".into()], flip_measurements: vec!["a".into()] });
+        assert_eq!(g.eval(20.0, 75.0), plain.eval(20.0, 75.0));
+        let (k, at_plus) = (g.eval(-20.0, 75.0), plain.eval(20.0, 75.0));
+        // row "delta" (not mirrored): column a (mirrored) flips, b and c keep their sign;
+        // row "eps" (mirrored): a keeps its sign, b and c flip
+        let want = [[-1.0, 1.0, 1.0], [1.0, -1.0, -1.0]];
+        for i in 0..2 {
+            for j in 0..3 {
+                assert_eq!(k[i][j], want[i][j] * at_plus[i][j], "({i}, {j})");
+            }
+        }
+        // a table that is not symmetric in P0 without the mirror (δP0 not from |P0|) becomes so
+        g.schedule[0].abs = false;
+        assert_eq!(g.eval(-20.0, 75.0), k);
+        let mut bad = g.clone();
+        bad.mirror.as_mut().unwrap().flip_measurements = vec!["psi".into()];
+        let e = bad.validate(Path::new("g.toml")).unwrap_err().to_string();
+        assert!(e.contains("mirror.flip_measurements") && e.contains("psi"), "{e}");
+        let back: GainSchedule = toml::from_str(&g.to_toml()).unwrap();
+        assert_eq!(back, g);
     }
 
     #[test]

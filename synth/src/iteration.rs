@@ -130,9 +130,12 @@ pub(crate) fn iterate(
         }
         // B.2 on the analysed plant of the worst model (roll-off in the loop, where the
         // criteria are measured), every eigenvalue assigned before kept.
-        let lila = models::lila3d(vehicle, trajectory, worst.t_s, worst.p0_deg_s, Kind::Rigid)?;
+        // With the mirror, the loop at −P0 is the loop at |P0| seen in a mirror (the same
+        // eigenvalues): the model at |P0| is the one the table's equations hold for.
+        let p0_treated = if design.mirror_p0 { worst.p0_deg_s.abs() } else { worst.p0_deg_s };
+        let lila = models::lila3d(vehicle, trajectory, worst.t_s, p0_treated, Kind::Rigid)?;
         let plant = analysed_plant(&state.gains, &lila);
-        let deltas: Vec<f64> = design.schedule.iter().map(|s| s.delta(worst.p0_deg_s, worst.t_s)).collect();
+        let deltas: Vec<f64> = design.schedule.iter().map(|s| s.delta(p0_treated, worst.t_s)).collect();
         let before = total_violation(&state.grid, design);
         let mut tried = Vec::new();
         let mut accepted = false;
@@ -145,9 +148,8 @@ pub(crate) fn iterate(
             let target =
                 Target { lambda: new, shape: Shape::Like(Vec::new()), label: format!("iteration {iteration}") };
             // A model an earlier pass treated gets its triplet replaced; any other is added.
-            let earlier = (0..trial.len()).find(|&i| {
-                trial_at[i] == (worst.t_s, worst.p0_deg_s) && trial_plants[i].n_states() == plant.n_states()
-            });
+            let earlier = (0..trial.len())
+                .find(|&i| trial_at[i] == (worst.t_s, p0_treated) && trial_plants[i].n_states() == plant.n_states());
             match earlier {
                 Some(i) => {
                     let near = (0..trial[i].targets.len())
@@ -164,14 +166,14 @@ pub(crate) fn iterate(
                 }
                 None => {
                     trial.push(ModelAssignment {
-                        label: format!("(T = {} s, P0 = {} deg/s, roll-off in the loop)", worst.t_s, worst.p0_deg_s),
+                        label: format!("(T = {} s, P0 = {} deg/s, roll-off in the loop)", worst.t_s, p0_treated),
                         a: plant.a.clone(),
                         b: plant.b.clone(),
                         c_aug: augmented_outputs(&plant, &deltas),
                         targets: vec![target],
                     });
                     trial_plants.push(plant.clone());
-                    trial_at.push((worst.t_s, worst.p0_deg_s));
+                    trial_at.push((worst.t_s, p0_treated));
                 }
             }
             let targets: Vec<EigenvalueTargets> = trial

@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::closed_loop::{analyse, ClosedLoopMetrics};
 use crate::design_file::{Channel, Design, EigenValueSpec, IterationCriteria, ShapeSpec};
 use crate::eigenstructure::{assign, AssignmentError, ModelAssignment, Shape, Target};
-use crate::gains::{GainSchedule, Provenance, TreatedModel, SCHEMA_VERSION};
+use crate::gains::{GainSchedule, Mirror, Provenance, TreatedModel, SCHEMA_VERSION};
 
 /// Failures of a design, each naming the model, the eigenvalue or the constraint.
 #[derive(Debug, thiserror::Error)]
@@ -123,6 +123,15 @@ fn planes(ss: &StateSpace) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>) {
         idx(&["theta", "int_theta"]),
         idx(&["psi", "int_psi"]),
     )
+}
+
+/// The channels the mirror y → −y changes in sign: the yaw-plane states (v, r, ψ, ∫ψ) among the
+/// measurements and the yaw deflection ε among the inputs (`gains::Mirror`; the symmetry itself is
+/// checked on the LILA3D models in tests/tests/rmc.rs).
+pub fn mirror_of(inputs: &[String], measurements: &[String]) -> Mirror {
+    let keep =
+        |names: &[String], plane: &[&str]| names.iter().filter(|n| plane.contains(&n.as_str())).cloned().collect();
+    Mirror { flip_inputs: keep(inputs, &["eps"]), flip_measurements: keep(measurements, &["v", "r", "psi", "int_psi"]) }
 }
 
 /// The rigid design model at (T, P0), its C restricted to the measurements.
@@ -340,6 +349,7 @@ pub(crate) fn tabulate(
         k1: (ns >= 1).then(|| block(1)),
         k2: (ns >= 2).then(|| block(2)),
         rolloff: design.rolloff,
+        mirror: design.mirror_p0.then(|| mirror_of(&plants[0].inputs, &design.measurements)),
         treated: Vec::new(),
         provenance: Provenance {
             tool: "synth".into(),

@@ -225,3 +225,69 @@ fn damping_floor_applies_above_its_frequency() {
         }
     }
 }
+
+/// The mirror symmetry `final.toml` relies on (`mirror_p0`), checked on the models themselves:
+/// with K(−P0) = S_u K(|P0|) S_y the rigid closed loop at −P0 has the eigenvalues of the one at
+/// +P0 (the LILA3D plant at −P0 is the plant at +P0 in the mirror y → −y), to 1e-9 relative, and
+/// so does the flexible one. Without the mirror (every gain even in P0) they differ.
+#[test]
+fn the_mirrored_table_gives_the_same_loops_at_opposite_roll_rates() {
+    let (v, t) = setup();
+    let fin = run(&design("final", &v), &v, &t).unwrap();
+    assert!(fin.gains.mirror.is_some());
+    let mut even = fin.gains.clone();
+    even.mirror = None;
+    let poles = |g: &synth::gains::GainSchedule, t_s: f64, p0: f64, kind: models::Kind| {
+        let lila = models::lila3d(&v, &t, t_s, p0, kind).unwrap();
+        let plant = synth::rmc::analysed_plant(g, &lila);
+        let k = gain_matrix(g, p0, t_s);
+        let mut ev: Vec<(f64, f64)> =
+            (&plant.a + &plant.b * &k * &plant.c).eigenvalues().unwrap().iter().map(|z| (z.re, z.im)).collect();
+        ev.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        ev
+    };
+    let distance = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+        a.iter().zip(b).map(|(x, y)| ((x.0 - y.0).hypot(x.1 - y.1)) / x.0.hypot(x.1).max(1.0)).fold(0.0, f64::max)
+    };
+    for (t_s, p0, kind) in [
+        (15.0, 30.0, models::Kind::Rigid),
+        (65.0, 10.0, models::Kind::Rigid),
+        (95.0, 20.0, models::Kind::Rigid),
+        (55.0, 20.0, models::Kind::Flexible),
+    ] {
+        let d = distance(&poles(&fin.gains, t_s, p0, kind), &poles(&fin.gains, t_s, -p0, kind));
+        let d_even = distance(&poles(&even, t_s, p0, kind), &poles(&even, t_s, -p0, kind));
+        println!("({t_s} s, ±{p0} deg/s, {kind:?}): mirrored {d:.1e}, every gain even {d_even:.1e}");
+        assert!(d < 1e-9, "({t_s} s, ±{p0}): {d:e}");
+        assert!(d_even > 1e-4, "({t_s} s, ±{p0}): the even table is as symmetric ({d_even:e})");
+    }
+}
+
+/// What `final.toml` reaches on the rigid grid (T = 5..95 s, P0 = −30..30 deg/s, roll-off in the
+/// loop; docs/rmc-results.md): every model stable; the damping of every pole above 0.6 rad/s at
+/// least 0.3; the cross-coupling at most 10 % up to 85 s (at 95 s it is not: the drift pair there,
+/// −0.0008 rad/s at P0 = 0, lets the other plane drift over the 10 s window).
+#[test]
+fn final_table_meets_the_damping_floor_and_the_coupling_limit_up_to_85_s() {
+    let (v, t) = setup();
+    let d = design("final", &v);
+    let fin = run(&d, &v, &t).unwrap();
+    assert_eq!(fin.grid.len(), 70);
+    let coupling = |m: &synth::closed_loop::ClosedLoopMetrics| m.coupling_theta_to_psi.max(m.coupling_psi_to_theta);
+    for m in &fin.grid {
+        assert!(m.stable, "({} s, {} deg/s)", m.t_s, m.p0_deg_s);
+        let zeta = m
+            .poles
+            .iter()
+            .map(|p| (p[0].hypot(p[1]), -p[0] / p[0].hypot(p[1])))
+            .filter(|(w, _)| *w >= 0.6)
+            .map(|(_, z)| z)
+            .fold(f64::INFINITY, f64::min);
+        assert!(zeta >= 0.3, "({} s, {} deg/s): damping {zeta} above 0.6 rad/s", m.t_s, m.p0_deg_s);
+        if m.t_s <= 85.0 {
+            assert!(coupling(m) <= 0.10, "({} s, {} deg/s): coupling {}", m.t_s, m.p0_deg_s, coupling(m));
+        }
+    }
+    let worst = fin.grid.iter().map(coupling).fold(0.0, f64::max);
+    println!("final.toml: worst coupling {worst:.4} (at 95 s)");
+}

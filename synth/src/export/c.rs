@@ -64,12 +64,13 @@ fn titled(file: &str, e: &Export) -> Vec<String> {
     l
 }
 
-fn delta_code(o: &mut String, i: usize, v: &ScheduleVariable) {
+fn delta_code(o: &mut String, i: usize, v: &ScheduleVariable, mirror: bool) {
     let x = match v.source {
         ScheduleSource::P0DegS => "p0_deg_s",
         ScheduleSource::TS => "t_s",
     };
-    let x = if v.abs { format!("fabs({x})") } else { x.to_string() };
+    // with the mirror every P0 variable sees |P0| (GainSchedule::eval)
+    let x = if v.abs || (mirror && v.source == ScheduleSource::P0DegS) { format!("fabs({x})") } else { x.to_string() };
     let _ = writeln!(o, "    /* {} */", super::ascii(&v.name).replace("*/", "* /"));
     let _ = writeln!(o, "    d{i} = ({x} - {}) / {};", plit(v.offset), plit(v.scale));
     // an infinite bound never clamps: its comparison is left out
@@ -175,6 +176,14 @@ pub fn source(e: &Export) -> String {
     for (i, (_, k)) in terms.iter().enumerate() {
         table(&mut o, &format!("synth_k{}", i + 1), k, e);
     }
+    let signs = e.gains.mirror_signs();
+    if let Some(signs) = &signs {
+        o.push_str(
+            "/* The mirror y -> -y: for P0 < 0, K = S_u K(|P0|) S_y, the gains between the planes\n \
+             * change sign (-1 below), the others keep it. */\n",
+        );
+        table(&mut o, "synth_mirror", &super::flat(signs), e);
+    }
     o.push_str(
         "int synth_gains_valid(double p0_deg_s, double t_s)\n{\n    \
          return isfinite(p0_deg_s) && isfinite(t_s);\n}\n\n\
@@ -185,18 +194,25 @@ pub fn source(e: &Export) -> String {
         let _ = writeln!(o, "    double d{i};");
     }
     for (src, name) in [(ScheduleSource::P0DegS, "p0_deg_s"), (ScheduleSource::TS, "t_s")] {
-        if !terms.iter().any(|(v, _)| v.source == src) {
+        if !terms.iter().any(|(v, _)| v.source == src) && !(signs.is_some() && src == ScheduleSource::P0DegS) {
             let _ = writeln!(o, "    (void)({name});");
         }
     }
     for (i, (v, _)) in terms.iter().enumerate() {
-        delta_code(&mut o, i, v);
+        delta_code(&mut o, i, v, signs.is_some());
     }
     o.push_str("    for (i = 0; i < SYNTH_GAINS_NU * SYNTH_GAINS_NY; ++i) {\n        double x = synth_k0[i];\n");
     for i in 0..terms.len() {
         let _ = writeln!(o, "        x += d{i} * synth_k{}[i];", i + 1);
     }
-    o.push_str("        k[i] = x;\n    }\n}\n");
+    o.push_str("        k[i] = x;\n    }\n");
+    if signs.is_some() {
+        o.push_str(
+            "    if (p0_deg_s < 0.0) {\n        for (i = 0; i < SYNTH_GAINS_NU * SYNTH_GAINS_NY; ++i) {\n            \
+             k[i] *= synth_mirror[i];\n        }\n    }\n",
+        );
+    }
+    o.push_str("}\n");
     if let Some(f) = &e.filter {
         let _ = write!(
             o,

@@ -168,6 +168,17 @@ impl<'a> Export<'a> {
                 s.name, s.offset, s.scale, s.lo, s.hi
             ));
         }
+        if let Some(m) = &g.mirror {
+            l.extend([
+                "Mirror in roll rate: every P0 variable above is computed from |P0|, and for P0 < 0".into(),
+                format!(
+                    "  K = S_u K(|P0|) S_y with S = -1 on inputs [{}] and measurements [{}]: the gains",
+                    m.flip_inputs.join(", "),
+                    m.flip_measurements.join(", ")
+                ),
+                "  between the two planes change sign (table synth_mirror / MIRROR), the others keep it.".into(),
+            ]);
+        }
         l.extend([
             "Non-finite P0 or T: NaN propagates into K as in GainSchedule::eval (an infinite one clamps);".into(),
             "synth_gains_valid tells a usable point: call it first and hold the last good gains otherwise.".into(),
@@ -258,6 +269,7 @@ pub(crate) mod sample {
             k1: Some(vec![row(0.31, 8), row(0.17, 8)]),
             k2: Some(vec![row(-0.23, 8), row(0.41, 8)]),
             rolloff: Some(RollOff { omega_rad_s: 60.0, damping_ratio: 0.5 }),
+            mirror: None,
             treated: vec![],
             provenance: Provenance {
                 tool: "synth".into(),

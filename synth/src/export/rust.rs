@@ -72,7 +72,15 @@ pub fn module(e: &Export) -> String {
     for (i, (_, k)) in terms.iter().enumerate() {
         table(&mut o, &format!("K{}", i + 1), k, e);
     }
-    if terms.iter().any(|(v, _)| v.abs) {
+    let signs = g.mirror_signs();
+    if let Some(signs) = &signs {
+        o.push_str(
+            "/// The mirror y -> -y: for P0 < 0, K = S_u K(|P0|) S_y, the gains between the planes\n\
+             /// change sign (-1 here), the others keep it.\n",
+        );
+        table(&mut o, "MIRROR", &super::flat(signs), e);
+    }
+    if terms.iter().any(|(v, _)| v.abs) || signs.is_some() {
         o.push_str(
             "/// |x|: the sign bit cleared (as C's `fabs`).\n#[inline]\nfn fabs(x: f64) -> f64 {\n    \
              f64::from_bits(x.to_bits() & 0x7fff_ffff_ffff_ffff)\n}\n\n",
@@ -85,7 +93,7 @@ pub fn module(e: &Export) -> String {
          /// K at roll rate P0 (deg/s) and flight time T (s), row-major NU x NY:\n\
          /// `u[i] = sum_j k[i * NY + j] * y[j]`. Outside the scheduling range the variables are clamped.\n",
     );
-    let used = |s| terms.iter().any(|(v, _)| v.source == s);
+    let used = |s| terms.iter().any(|(v, _)| v.source == s) || (signs.is_some() && s == ScheduleSource::P0DegS);
     let arg = |s, name: &str| if used(s) { name.to_string() } else { format!("_{name}") };
     let _ = writeln!(
         o,
@@ -98,7 +106,12 @@ pub fn module(e: &Export) -> String {
             ScheduleSource::P0DegS => "p0_deg_s",
             ScheduleSource::TS => "t_s",
         };
-        let x = if v.abs { format!("fabs({x})") } else { x.to_string() };
+        // with the mirror every P0 variable sees |P0| (GainSchedule::eval)
+        let x = if v.abs || (signs.is_some() && v.source == ScheduleSource::P0DegS) {
+            format!("fabs({x})")
+        } else {
+            x.to_string()
+        };
         let _ = writeln!(o, "    // {}", super::ascii(&v.name));
         let mutable = if v.lo.is_finite() || v.hi.is_finite() { "mut " } else { "" };
         let _ = writeln!(o, "    let {mutable}d{i} = ({x} - {}) / {};", lit(v.offset), lit(v.scale));
@@ -114,7 +127,11 @@ pub fn module(e: &Export) -> String {
     for i in 0..terms.len() {
         let _ = writeln!(o, "        x += d{i} * K{}[i];", i + 1);
     }
-    o.push_str("        k[i] = x;\n    }\n}\n");
+    o.push_str("        k[i] = x;\n    }\n");
+    if signs.is_some() {
+        o.push_str("    if p0_deg_s < 0.0 {\n        for i in 0..NU * NY {\n            k[i] *= MIRROR[i];\n        }\n    }\n");
+    }
+    o.push_str("}\n");
     match &e.filter {
         Some(f) => {
             let _ = write!(
