@@ -365,6 +365,8 @@ fn final_table_with_rolloff() -> &'static Path {
     static TABLE: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
         let mut g = synth::gains::GainSchedule::from_file(final_table()).unwrap();
+        // the exports are checked against eval at negative roll rates with the mirror in force
+        assert!(g.mirror.is_some(), "final.toml's table carries the mirror (mirror_p0)");
         for k in [&g.k1, &g.k2] {
             assert!(k.as_ref().is_some_and(|k| k.iter().flatten().any(|x| *x != 0.0)), "K1 and K2 must be non-zero");
         }
