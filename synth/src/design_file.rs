@@ -426,11 +426,17 @@ impl Design {
             ));
         }
         if raw.mirror_p0 {
-            if let Some((i, m)) = models.iter().enumerate().find(|(_, m)| m.p0_deg_s < 0.0) {
+            let blend = crate::rmc::MIRROR_BLEND_P0_DEG_S;
+            if let Some((i, m)) =
+                models.iter().enumerate().find(|(_, m)| m.p0_deg_s < 0.0 || (m.p0_deg_s > 0.0 && m.p0_deg_s < blend))
+            {
                 return Err(bad(
                     &format!("model[{i}].p0_deg_s"),
                     &m.p0_deg_s,
-                    "with mirror_p0 = true the table at P0 < 0 is the mirror image of the one at |P0|: treat the model at |P0| instead",
+                    &format!(
+                        "with mirror_p0 = true the table at P0 < 0 is the mirror image of the one at |P0|, and its \
+                         cross-plane gains pass through 0 below {blend} deg/s: treat models at P0 = 0 or at |P0| >= {blend}"
+                    ),
                 ));
             }
         }

@@ -90,13 +90,17 @@ pub struct RollOff {
 /// on those channels and +1 elsewhere: the gains within a plane are even in P0, those across
 /// the planes odd. A schedule in |P0| alone makes every gain even, and the cross-plane gains
 /// meant for +P0 then add coupling at −P0 (docs/rmc-results.md). With a mirror, K is evaluated
-/// at |P0| and, for P0 < 0, entry (i, j) changes sign when exactly one of input i and
-/// measurement j is named here.
+/// at |P0| and each entry (i, j) where exactly one of input i and measurement j is named here
+/// is multiplied by s = clamp(P0 / blend_p0_deg_s, −1, 1): the mirror's sign beyond the blend,
+/// and a linear passage through 0 at P0 = 0, so that K stays continuous where the roll rate
+/// changes sign (a cross-plane gain left at P0 = 0 would jump by twice its value; at P0 = 0
+/// the planes are decoupled and need none).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Mirror {
     pub flip_inputs: Vec<String>,
     pub flip_measurements: Vec<String>,
+    pub blend_p0_deg_s: f64,
 }
 
 /// A self-scheduled static output-feedback gain table.
@@ -144,7 +148,8 @@ impl GainSchedule {
         [&self.k1, &self.k2].into_iter().flatten().collect()
     }
 
-    /// K(δ(P0, T)), inputs × measurements; with a [`Mirror`], S_u K(|P0|) S_y for P0 < 0.
+    /// K(δ(P0, T)), inputs × measurements; with a [`Mirror`], S_u K(|P0|) S_y for
+    /// P0 ≤ −blend, its cross-plane entries scaled by P0 / blend in between.
     pub fn eval(&self, p0_deg_s: f64, t_s: f64) -> Vec<Vec<f64>> {
         let p0 = if self.mirror.is_some() { p0_deg_s.abs() } else { p0_deg_s };
         let mut k = self.k0.clone();
@@ -156,10 +161,11 @@ impl GainSchedule {
                 }
             }
         }
-        if p0_deg_s < 0.0 {
-            if let Some(signs) = self.mirror_signs() {
-                for (row, srow) in k.iter_mut().zip(&signs) {
-                    for (x, s) in row.iter_mut().zip(srow) {
+        if let (Some(m), Some(signs)) = (&self.mirror, self.mirror_signs()) {
+            let s = (p0_deg_s / m.blend_p0_deg_s).clamp(-1.0, 1.0);
+            for (row, srow) in k.iter_mut().zip(&signs) {
+                for (x, cross) in row.iter_mut().zip(srow) {
+                    if *cross < 0.0 {
                         *x *= s;
                     }
                 }
@@ -229,6 +235,12 @@ impl GainSchedule {
                 if let Some(n) = names.iter().find(|n| !known.contains(n)) {
                     return Err(bad(key, format!("`{n}` is not one of {known:?}")));
                 }
+            }
+            if !(mirror.blend_p0_deg_s.is_finite() && mirror.blend_p0_deg_s > 0.0) {
+                return Err(bad(
+                    "mirror.blend_p0_deg_s",
+                    format!("{} must be finite and above 0", mirror.blend_p0_deg_s),
+                ));
             }
         }
         Ok(())
@@ -342,8 +354,23 @@ mod tests {
     fn a_mirror_flips_the_cross_plane_gains_at_negative_roll_rate() {
         let plain = sample();
         let mut g = sample();
-        g.mirror = Some(Mirror { flip_inputs: vec!["eps".into()], flip_measurements: vec!["a".into()] });
+        g.mirror =
+            Some(Mirror { flip_inputs: vec!["eps".into()], flip_measurements: vec!["a".into()], blend_p0_deg_s: 1.0 });
         assert_eq!(g.eval(20.0, 75.0), plain.eval(20.0, 75.0));
+        // within the blend the cross-plane entries pass linearly through 0, the others are those of |P0|
+        let (half, at_half) = (g.eval(-0.5, 75.0), plain.eval(0.5, 75.0));
+        assert_eq!(half[0][0], -0.5 * at_half[0][0]);
+        assert_eq!(half[0][1], at_half[0][1]);
+        assert_eq!(g.eval(0.0, 75.0)[1][1], 0.0);
+        // continuous through P0 = 0: ±1e-9 deg/s differ by 2e-9 max|K| at most (a bare sign
+        // would make the cross-plane entries, 6.5 and 7.5 here, jump by twice that)
+        let k_max = plain.eval(0.0, 75.0).iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let (below, above) = (g.eval(-1e-9, 75.0), g.eval(1e-9, 75.0));
+        for (rb, ra) in below.iter().zip(&above) {
+            for (b, a) in rb.iter().zip(ra) {
+                assert!((a - b).abs() <= 2.0e-9 * k_max * (1.0 + 1e-12), "{b} against {a}");
+            }
+        }
         let (k, at_plus) = (g.eval(-20.0, 75.0), plain.eval(20.0, 75.0));
         // row "delta" (not mirrored): column a (mirrored) flips, b and c keep their sign;
         // row "eps" (mirrored): a keeps its sign, b and c flip
@@ -356,6 +383,10 @@ mod tests {
         // a table that is not symmetric in P0 without the mirror (δP0 not from |P0|) becomes so
         g.schedule[0].abs = false;
         assert_eq!(g.eval(-20.0, 75.0), k);
+        let mut bad = g.clone();
+        bad.mirror.as_mut().unwrap().blend_p0_deg_s = f64::NAN;
+        let e = bad.validate(Path::new("g.toml")).unwrap_err().to_string();
+        assert!(e.contains("mirror.blend_p0_deg_s") && e.contains("NaN"), "{e}");
         let mut bad = g.clone();
         bad.mirror.as_mut().unwrap().flip_measurements = vec!["psi".into()];
         let e = bad.validate(Path::new("g.toml")).unwrap_err().to_string();

@@ -196,7 +196,16 @@ pub(crate) fn iterate(
                     continue;
                 }
             };
-            let (g, t) = tabulate(design, vehicle, &k_new, &trial, &trial_plants, &trial_at)?;
+            // The table is checked on every treated model through its own evaluation: with the
+            // mirror, a model at P0 = 0 loses its cross-plane gains there (gains::Mirror), which
+            // the re-assignment's equations do not see; such a candidate is refused, with why.
+            let (g, t) = match tabulate(design, vehicle, &k_new, &trial, &trial_plants, &trial_at) {
+                Ok(x) => x,
+                Err(e) => {
+                    tried.push(format!("{triplet}: rejected, the table does not keep the treated eigenvalues ({e})"));
+                    continue;
+                }
+            };
             let new_grid = analyse_grid(&g, vehicle, trajectory, &design.grid_t_s, &design.grid_p0_deg_s, design)?;
             let after = total_violation(&new_grid, design);
             if after < before * (1.0 - 1e-3) {

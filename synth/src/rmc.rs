@@ -125,13 +125,21 @@ fn planes(ss: &StateSpace) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>) {
     )
 }
 
+/// Half-width of the mirror's passage through P0 = 0 (`gains::Mirror`): below every treated
+/// model's nonzero roll rate and the analysis grid's 10 deg/s steps, above the roll-rate noise.
+pub const MIRROR_BLEND_P0_DEG_S: f64 = 1.0;
+
 /// The channels the mirror y → −y changes in sign: the yaw-plane states (v, r, ψ, ∫ψ) among the
 /// measurements and the yaw deflection ε among the inputs (`gains::Mirror`; the symmetry itself is
 /// checked on the LILA3D models in tests/tests/rmc.rs).
 pub fn mirror_of(inputs: &[String], measurements: &[String]) -> Mirror {
     let keep =
         |names: &[String], plane: &[&str]| names.iter().filter(|n| plane.contains(&n.as_str())).cloned().collect();
-    Mirror { flip_inputs: keep(inputs, &["eps"]), flip_measurements: keep(measurements, &["v", "r", "psi", "int_psi"]) }
+    Mirror {
+        flip_inputs: keep(inputs, &["eps"]),
+        flip_measurements: keep(measurements, &["v", "r", "psi", "int_psi"]),
+        blend_p0_deg_s: MIRROR_BLEND_P0_DEG_S,
+    }
 }
 
 /// The rigid design model at (T, P0), its C restricted to the measurements.

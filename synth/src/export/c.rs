@@ -179,8 +179,8 @@ pub fn source(e: &Export) -> String {
     let signs = e.gains.mirror_signs();
     if let Some(signs) = &signs {
         o.push_str(
-            "/* The mirror y -> -y: for P0 < 0, K = S_u K(|P0|) S_y, the gains between the planes\n \
-             * change sign (-1 below), the others keep it. */\n",
+            "/* The mirror y -> -y: K = S_u K(|P0|) S_y for P0 < 0: the gains between the planes (-1\n \
+             * below) take the sign of P0, passing linearly through 0 near P0 = 0; the others keep it. */\n",
         );
         table(&mut o, "synth_mirror", &super::flat(signs), e);
     }
@@ -192,6 +192,9 @@ pub fn source(e: &Export) -> String {
     // every declaration first (C90 style, -Wdeclaration-after-statement clean)
     for i in 0..terms.len() {
         let _ = writeln!(o, "    double d{i};");
+    }
+    if signs.is_some() {
+        o.push_str("    double s;\n");
     }
     for (src, name) in [(ScheduleSource::P0DegS, "p0_deg_s"), (ScheduleSource::TS, "t_s")] {
         if !terms.iter().any(|(v, _)| v.source == src) && !(signs.is_some() && src == ScheduleSource::P0DegS) {
@@ -206,10 +209,15 @@ pub fn source(e: &Export) -> String {
         let _ = writeln!(o, "        x += d{i} * synth_k{}[i];", i + 1);
     }
     o.push_str("        k[i] = x;\n    }\n");
-    if signs.is_some() {
-        o.push_str(
-            "    if (p0_deg_s < 0.0) {\n        for (i = 0; i < SYNTH_GAINS_NU * SYNTH_GAINS_NY; ++i) {\n            \
-             k[i] *= synth_mirror[i];\n        }\n    }\n",
+    if let Some(m) = &e.gains.mirror {
+        let _ = write!(
+            o,
+            "    /* the mirror's sign, passing linearly through 0 within |P0| < {} deg/s */\n    \
+             s = p0_deg_s / {};\n    if (s < -1.0) {{\n        s = -1.0;\n    }}\n    if (s > 1.0) {{\n        s = 1.0;\n    }}\n    \
+             for (i = 0; i < SYNTH_GAINS_NU * SYNTH_GAINS_NY; ++i) {{\n        if (synth_mirror[i] < 0.0) {{\n            \
+             k[i] *= s;\n        }}\n    }}\n",
+            lit(m.blend_p0_deg_s),
+            plit(m.blend_p0_deg_s)
         );
     }
     o.push_str("}\n");

@@ -176,7 +176,11 @@ impl<'a> Export<'a> {
                     m.flip_inputs.join(", "),
                     m.flip_measurements.join(", ")
                 ),
-                "  between the two planes change sign (table synth_mirror / MIRROR), the others keep it.".into(),
+                format!(
+                    "  between the planes (table synth_mirror / MIRROR) are multiplied by clamp(P0 / {:?}, -1, 1),",
+                    m.blend_p0_deg_s
+                ),
+                "  continuous through P0 = 0; the others are those of |P0|.".into(),
             ]);
         }
         l.extend([

@@ -75,8 +75,8 @@ pub fn module(e: &Export) -> String {
     let signs = g.mirror_signs();
     if let Some(signs) = &signs {
         o.push_str(
-            "/// The mirror y -> -y: for P0 < 0, K = S_u K(|P0|) S_y, the gains between the planes\n\
-             /// change sign (-1 here), the others keep it.\n",
+            "/// The mirror y -> -y: K = S_u K(|P0|) S_y for P0 < 0: the gains between the planes (-1\n\
+             /// here) take the sign of P0, passing linearly through 0 near P0 = 0; the others keep it.\n",
         );
         table(&mut o, "MIRROR", &super::flat(signs), e);
     }
@@ -128,8 +128,15 @@ pub fn module(e: &Export) -> String {
         let _ = writeln!(o, "        x += d{i} * K{}[i];", i + 1);
     }
     o.push_str("        k[i] = x;\n    }\n");
-    if signs.is_some() {
-        o.push_str("    if p0_deg_s < 0.0 {\n        for i in 0..NU * NY {\n            k[i] *= MIRROR[i];\n        }\n    }\n");
+    if let Some(m) = &g.mirror {
+        let _ = write!(
+            o,
+            "    // the mirror's sign, passing linearly through 0 within |P0| < {} deg/s\n    \
+             let mut s = p0_deg_s / {};\n    if s < -1.0 {{\n        s = -1.0;\n    }}\n    if s > 1.0 {{\n        s = 1.0;\n    }}\n    \
+             for i in 0..NU * NY {{\n        if MIRROR[i] < 0.0 {{\n            k[i] *= s;\n        }}\n    }}\n",
+            lit(m.blend_p0_deg_s),
+            lit(m.blend_p0_deg_s)
+        );
     }
     o.push_str("}\n");
     match &e.filter {
