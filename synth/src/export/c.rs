@@ -197,7 +197,8 @@ pub fn source(e: &Export) -> String {
         o.push_str("    double s;\n");
     }
     for (src, name) in [(ScheduleSource::P0DegS, "p0_deg_s"), (ScheduleSource::TS, "t_s")] {
-        if !terms.iter().any(|(v, _)| v.source == src) && !(signs.is_some() && src == ScheduleSource::P0DegS) {
+        let used = terms.iter().any(|(v, _)| v.source == src) || (signs.is_some() && src == ScheduleSource::P0DegS);
+        if !used {
             let _ = writeln!(o, "    (void)({name});");
         }
     }
