@@ -205,7 +205,7 @@ pub struct Design {
     /// The classic decoupled structure of Eq. 4-38: each row sees only its plane.
     pub classic: bool,
     /// `mirror_p0`: the table evaluates K at |P0| and mirrors its cross-plane gains for P0 < 0
-    /// (`gains::Mirror`); treated models then have P0 ≥ 0.
+    /// (`gains::Mirror`); treated models then have P0 = 0 or P0 ≥ the mirror's blend.
     pub mirror_p0: bool,
     /// Passes of the (Mu-µ) iteration after the initial design (Figure 4-5).
     pub max_iterations: usize,

@@ -4,8 +4,9 @@
 //! K(δ) = K0 + Σ_i δ_i K_i (Eq. 4-35, 4-41, 4-43) and each scheduling
 //! variable δ_i = clamp((x_i − offset) / scale, lo, hi), x_i the roll rate
 //! P0 (deg/s, optionally its absolute value) or the flight time T (s).
-//! A table with a `mirror` evaluates K at |P0| and, for P0 < 0, changes the
-//! sign of the gains that join the two planes ([`Mirror`]).
+//! A table with a `mirror` evaluates K at |P0| and gives the gains that join
+//! the two planes the sign of P0, passing linearly through 0 within the
+//! mirror's blend ([`Mirror`]).
 //! Matrices are row-major, inputs × measurements. The same content is
 //! written as TOML and as a JSON twin.
 
@@ -348,8 +349,9 @@ mod tests {
         assert!((k[0][1] - 2.5).abs() < 1e-15);
     }
 
-    /// K(−P0) = S_u K(|P0|) S_y: the entries joining a mirrored and an unmirrored channel change
-    /// sign, the others keep it, and P0 ≥ 0 is untouched.
+    /// K(−P0) = S_u K(|P0|) S_y beyond the blend: the entries joining a mirrored and an
+    /// unmirrored channel change sign, the others keep it, P0 ≥ blend is untouched, and within
+    /// the blend the cross-plane entries pass linearly through 0.
     #[test]
     fn a_mirror_flips_the_cross_plane_gains_at_negative_roll_rate() {
         let plain = sample();
