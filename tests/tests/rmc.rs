@@ -264,11 +264,11 @@ fn the_mirrored_table_gives_the_same_loops_at_opposite_roll_rates() {
 }
 
 /// What `final.toml` reaches on the rigid grid (T = 5..95 s, P0 = −30..30 deg/s, roll-off in the
-/// loop; docs/rmc-results.md): every model stable; the damping of every pole above 0.6 rad/s at
-/// least 0.3; the cross-coupling at most 10 % up to 85 s (at 95 s it is not: the drift pair there,
-/// −0.0008 rad/s at P0 = 0, lets the other plane drift over the 10 s window).
+/// loop; docs/rmc-results.md): every model stable, the damping of every pole above 0.6 rad/s at
+/// least 0.3 (the drift pair at ±jP0 below it is the vehicle's, not reachable with attitude
+/// feedback alone), the cross-coupling at most 10 % on every model.
 #[test]
-fn final_table_meets_the_damping_floor_and_the_coupling_limit_up_to_85_s() {
+fn final_table_meets_the_damping_floor_and_the_coupling_limit_on_the_grid() {
     let (v, t) = setup();
     let d = design("final", &v);
     let fin = run(&d, &v, &t).unwrap();
@@ -284,10 +284,8 @@ fn final_table_meets_the_damping_floor_and_the_coupling_limit_up_to_85_s() {
             .map(|(_, z)| z)
             .fold(f64::INFINITY, f64::min);
         assert!(zeta >= 0.3, "({} s, {} deg/s): damping {zeta} above 0.6 rad/s", m.t_s, m.p0_deg_s);
-        if m.t_s <= 85.0 {
-            assert!(coupling(m) <= 0.10, "({} s, {} deg/s): coupling {}", m.t_s, m.p0_deg_s, coupling(m));
-        }
+        assert!(coupling(m) <= 0.10, "({} s, {} deg/s): coupling {}", m.t_s, m.p0_deg_s, coupling(m));
     }
     let worst = fin.grid.iter().map(coupling).fold(0.0, f64::max);
-    println!("final.toml: worst coupling {worst:.4} (at 95 s)");
+    println!("final.toml: worst coupling {worst:.4}");
 }
