@@ -264,9 +264,10 @@ fn the_mirrored_table_gives_the_same_loops_at_opposite_roll_rates() {
 }
 
 /// What `final.toml` reaches on the rigid grid (T = 5..95 s, P0 = −30..30 deg/s, roll-off in the
-/// loop; docs/rmc-results.md): every model stable, the damping of every pole above 0.6 rad/s at
-/// least 0.3 (the drift pair at ±jP0 below it is the vehicle's, not reachable with attitude
-/// feedback alone), the cross-coupling at most 10 % on every model.
+/// loop; docs/rmc-results.md): every model stable, the cross-coupling at most 10 % on every
+/// model, the damping of every pole above 0.6 rad/s at least 0.3, and every pole below 0.3 the
+/// drift pair seen from the rolling body axes: on a rolling model, oscillating at the roll rate
+/// itself (within 3 %), none at P0 = 0 (where the drift modes are real).
 #[test]
 fn final_table_meets_the_damping_floor_and_the_coupling_limit_on_the_grid() {
     let (v, t) = setup();
@@ -284,6 +285,16 @@ fn final_table_meets_the_damping_floor_and_the_coupling_limit_on_the_grid() {
             .map(|(_, z)| z)
             .fold(f64::INFINITY, f64::min);
         assert!(zeta >= 0.3, "({} s, {} deg/s): damping {zeta} above 0.6 rad/s", m.t_s, m.p0_deg_s);
+        let p0_rad_s = m.p0_deg_s.abs().to_radians();
+        for p in m.poles.iter().filter(|p| -p[0] / p[0].hypot(p[1]) < 0.3) {
+            assert!(
+                p0_rad_s > 0.0 && (p[1].abs() - p0_rad_s).abs() <= 0.03 * p0_rad_s,
+                "({} s, {} deg/s): pole {:?} below the damping floor is not the drift pair at ±jP0",
+                m.t_s,
+                m.p0_deg_s,
+                p
+            );
+        }
         assert!(coupling(m) <= 0.10, "({} s, {} deg/s): coupling {}", m.t_s, m.p0_deg_s, coupling(m));
     }
     let worst = fin.grid.iter().map(coupling).fold(0.0, f64::max);
