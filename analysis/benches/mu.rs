@@ -5,10 +5,13 @@
 //! ω = 2 rad/s, with four repeated real parameters [-4,0], [-4,0], [-3,0],
 //! [-3,0] (e.g. aerodynamic, thrust, bending-frequency and slosh
 //! coefficients pulled out as δ I blocks). Target: under 20 ms.
+use analysis::branch_bound::{branch_and_bound, BranchBoundSettings};
 use analysis::mu::descent::{upper_bound_descent, DescentSettings};
 use analysis::mu::quasi_newton::upper_bound_quasi_newton;
+use analysis::mu::scalar_dg::scalar_dg_bound;
 use analysis::mu::upper::upper_bound;
 use analysis::mu::{mu_bounds, BlockStructure, MuSettings};
+use analysis::uncertain::{Monomial, ParametricModel, UncertainParameter};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
@@ -82,8 +85,46 @@ fn bench(cr: &mut Criterion) {
         let quick = MuSettings { balanced_only: true, ..MuSettings::default() };
         bch.iter(|| upper_bound(black_box(m.as_ref()), &s, &quick, 0.0).expect("upper"))
     });
+    g.bench_function("upper_bound_scalar_dg_14x14_four_repeated_real", |bch| {
+        bch.iter(|| scalar_dg_bound(black_box(m.as_ref()), &s, 400, 0.0).expect("scalar D-G"))
+    });
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The damped oscillator ẍ + (2ζω − c δ₂) ẋ + ω²(1 + a δ₁) x = 0 (ω = 2, ζ = 0.1, a = 0.3,
+/// c = 0.2): k_max = 2ζω/c = 2 exactly, the case of `branch_bound`'s unit test.
+fn bench_branch_bound(cr: &mut Criterion) {
+    let (w, z, a, c) = (2.0, 0.1, 0.3, 0.2);
+    let params = vec![
+        UncertainParameter::new("stiffness", 0.0, -1.0, 1.0).expect("range"),
+        UncertainParameter::new("damping", 0.0, -1.0, 1.0).expect("range"),
+    ];
+    let a0 = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [-w * w, -2.0 * z * w]][i][j]);
+    let a1 = Mat::from_fn(2, 2, |i, j| if (i, j) == (1, 0) { -w * w * a } else { 0.0 });
+    let a2 = Mat::from_fn(2, 2, |i, j| if (i, j) == (1, 1) { c } else { 0.0 });
+    let model = ParametricModel::new(
+        params,
+        2,
+        a0,
+        vec![Monomial { exponents: vec![1, 0], matrix: a1 }, Monomial { exponents: vec![0, 1], matrix: a2 }],
+    )
+    .expect("model");
+    let lft = model.to_lft(0.0).expect("LFT");
+    let sys = lft.stability_system().expect("system");
+    let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).expect("structure");
+    let settings = BranchBoundSettings::default();
+    let bb = branch_and_bound(&sys, &blocks, 2.0, &settings).expect("branch and bound");
+    eprintln!(
+        "oscillator: k_max in [{:.5}, {:.5}] (exact 2), {} boxes, {:?}",
+        bb.k_max_lower, bb.k_max_upper, bb.boxes_examined, bb.status
+    );
+    let mut g = cr.benchmark_group("branch_bound");
+    g.sample_size(10);
+    g.bench_function("oscillator_damping_margin_to_5_percent", |bch| {
+        bch.iter(|| branch_and_bound(black_box(&sys), &blocks, 2.0, &settings).expect("branch and bound"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_branch_bound);
 criterion_main!(benches);

@@ -155,30 +155,7 @@ pub fn certified_balanced_upper(
     grid: &[f64],
 ) -> Result<Option<f64>, IntervalError> {
     let ev = FrequencyEvaluator::new(sys).map_err(|e| IntervalError::Numerical(e.to_string()))?;
-    let offsets = blocks.offsets();
-    let scaled = |w: f64| -> Result<StateSpace, IntervalError> {
-        let m = ev.eval_checked(w).map_err(|e| IntervalError::Numerical(e.to_string()))?;
-        let d = osborne_block_scaling(m.as_ref(), blocks, 50);
-        // d_i on block i's z rows and w columns: D M D⁻¹ = (A, B D⁻¹, D C, D Dm D⁻¹)
-        let mut dz = vec![1.0; sys.c.nrows()];
-        let mut dw = vec![1.0; sys.b.ncols()];
-        for (i, b) in blocks.blocks().iter().enumerate() {
-            let (wo, zo) = offsets[i];
-            for k in 0..b.cols() {
-                dz[zo + k] = d[i];
-            }
-            for k in 0..b.rows() {
-                dw[wo + k] = d[i];
-            }
-        }
-        StateSpace::unnamed(
-            sys.a.clone(),
-            Mat::from_fn(sys.b.nrows(), sys.b.ncols(), |i, j| sys.b[(i, j)] / dw[j]),
-            Mat::from_fn(sys.c.nrows(), sys.c.ncols(), |i, j| dz[i] * sys.c[(i, j)]),
-            Mat::from_fn(sys.d.nrows(), sys.d.ncols(), |i, j| dz[i] * sys.d[(i, j)] / dw[j]),
-        )
-        .map_err(|e| IntervalError::Numerical(e.to_string()))
-    };
+    let scaled = |w: f64| balanced_at(sys, &ev, blocks, w, f64::INFINITY);
     let mut points: Vec<f64> = grid.to_vec();
     points.push(f64::INFINITY);
     let mut worst = 0.0_f64;
@@ -197,6 +174,96 @@ pub fn certified_balanced_upper(
         }
     }
     Ok(Some(worst))
+}
+
+/// D M D⁻¹ as a state-space system, with Osborne's per-block D of M(jω) at `omega_rad_s`:
+/// (A, B D⁻¹, D C, D Dm D⁻¹), d_i on block i's z rows and w columns; no d_i below
+/// 1/`max_ratio` of the largest.
+fn balanced_at(
+    sys: &StateSpace,
+    ev: &FrequencyEvaluator,
+    blocks: &BlockStructure,
+    omega_rad_s: f64,
+    max_ratio: f64,
+) -> Result<StateSpace, IntervalError> {
+    let m = ev.eval_checked(omega_rad_s).map_err(|e| IntervalError::Numerical(e.to_string()))?;
+    // (normalised to a largest d_i of 1; any positive D gives a valid bound)
+    let d: Vec<f64> =
+        osborne_block_scaling(m.as_ref(), blocks, 50).into_iter().map(|x| x.max(1.0 / max_ratio)).collect();
+    let offsets = blocks.offsets();
+    let mut dz = vec![1.0; sys.c.nrows()];
+    let mut dw = vec![1.0; sys.b.ncols()];
+    for (i, b) in blocks.blocks().iter().enumerate() {
+        let (wo, zo) = offsets[i];
+        for k in 0..b.cols() {
+            dz[zo + k] = d[i];
+        }
+        for k in 0..b.rows() {
+            dw[wo + k] = d[i];
+        }
+    }
+    StateSpace::unnamed(
+        sys.a.clone(),
+        Mat::from_fn(sys.b.nrows(), sys.b.ncols(), |i, j| sys.b[(i, j)] / dw[j]),
+        Mat::from_fn(sys.c.nrows(), sys.c.ncols(), |i, j| dz[i] * sys.c[(i, j)]),
+        Mat::from_fn(sys.d.nrows(), sys.d.ncols(), |i, j| dz[i] * sys.d[(i, j)] / dw[j]),
+    )
+    .map_err(|e| IntervalError::Numerical(e.to_string()))
+}
+
+/// Largest ratio between two blocks' scalings in [`balanced_piece`]: beyond it H(γ) is too
+/// ill-conditioned for its imaginary eigenvalues to be found reliably (an Osborne D at ω = 0,
+/// where a channel vanishes, can reach 1e8).
+const MAX_SCALING_RATIO: f64 = 1e3;
+
+/// Whether σ̄(G(jω)) < γ at each of `points` (the safety check of a piece: a crossing lost to
+/// round-off in an ill-conditioned Hamiltonian cannot pass for a proof).
+pub(crate) fn below_at(ev: &FrequencyEvaluator, gamma: f64, points: &[f64]) -> Result<bool, IntervalError> {
+    for &w in points {
+        let g = ev.eval_checked(w).map_err(|e| IntervalError::Numerical(e.to_string()))?;
+        if g.singular_values().map_err(|e| IntervalError::Numerical(format!("σ(G): {e:?}")))?[0] >= gamma {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+/// The points a piece [x, end) is checked at besides its Hamiltonian: the poles' frequencies
+/// inside it (where σ̄ can peak) and its midpoint.
+pub(crate) fn check_points(peaks: &[f64], x: f64, end: f64) -> Vec<f64> {
+    let mid = if end.is_finite() { 0.5 * (x + end) } else { 2.0 * x.max(1.0) };
+    peaks.iter().copied().filter(|&w| w > x && w < end).chain([mid]).collect()
+}
+
+/// One piece of a frequency-axis certificate with the balanced (complex-µ) bound: with
+/// Osborne's D of M(jx), σ̄(D M D⁻¹) < γ from x up to the first crossing of γ above x that its
+/// Hamiltonian has (+∞ when none). The end of the piece, or None when the scaled bound reaches
+/// γ at x (or at a check point, or γ ≤ σ̄ of the scaled D). `ev` is M's evaluator; `peaks` the
+/// frequencies of M's poles, sorted.
+pub fn balanced_piece(
+    sys: &StateSpace,
+    ev: &FrequencyEvaluator,
+    blocks: &BlockStructure,
+    x: f64,
+    gamma: f64,
+    peaks: &[f64],
+) -> Result<Option<f64>, IntervalError> {
+    let scaled = balanced_at(sys, ev, blocks, x, MAX_SCALING_RATIO)?;
+    let scaled_ev = FrequencyEvaluator::new(&scaled).map_err(|e| IntervalError::Numerical(e.to_string()))?;
+    if !below_at(&scaled_ev, gamma, &[x])? {
+        return Ok(None);
+    }
+    let crossings = match crossings_with(&scaled, &scaled_ev, gamma) {
+        Ok(c) => c,
+        Err(IntervalError::GammaTooSmall { .. }) => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    // σ̄ < γ at x and no crossing in (x, end): below γ on [x, end).
+    let end = crossings.into_iter().filter(|&w| w > x).fold(f64::INFINITY, f64::min);
+    if !below_at(&scaled_ev, gamma, &check_points(peaks, x, end))? {
+        return Ok(None);
+    }
+    Ok(Some(end))
 }
 
 #[cfg(test)]

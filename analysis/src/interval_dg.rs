@@ -141,6 +141,63 @@ pub fn certify_dg_interval(
     Ok(None)
 }
 
+/// Which D-G scalings a piece of [`dg_piece`] searches at its frontier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PieceScalings {
+    /// One d_i and one g_i per block ([`crate::mu::scalar_dg`]): a few milliseconds.
+    Scalar,
+    /// Full Hermitian D and G per block by the quasi-Newton bound
+    /// ([`crate::mu::quasi_newton`], 200 steps): tighter on repeated blocks, a hundred times
+    /// dearer.
+    QuasiNewton,
+}
+
+/// One piece of a frequency-axis certificate with a D-G bound: with the scalings searched at
+/// M(jx), the level stays below γ from x up to the first eigenvalue jω of the D-G Hamiltonian
+/// above x (+∞ when none). The end of the piece, or None when the scalings do not bring the
+/// level below γ at x, at ω = ∞ or at a check point (the poles' frequencies inside the piece
+/// and its midpoint, as in [`crate::interval::balanced_piece`]). `peaks`: the frequencies of
+/// M's poles, sorted.
+pub fn dg_piece(
+    sys: &StateSpace,
+    ev: &FrequencyEvaluator,
+    blocks: &crate::mu::BlockStructure,
+    x: f64,
+    gamma: f64,
+    peaks: &[f64],
+    kind: PieceScalings,
+) -> Result<Option<f64>, IntervalError> {
+    use crate::mu::scalar_dg::{scalar_dg_bound, scalar_dg_matrices};
+    let m = ev.eval_checked(x).map_err(|e| IntervalError::Numerical(e.to_string()))?;
+    let failed = |e: crate::mu::MuError| IntervalError::Numerical(format!("D-G bound at ω = {x}: {e}"));
+    let (level, s) = match kind {
+        PieceScalings::Scalar => {
+            let found = scalar_dg_bound(m.as_ref(), blocks, SCALAR_DG_EVALUATIONS, 0.5 * gamma).map_err(failed)?;
+            let (d, g) = scalar_dg_matrices(blocks, &found);
+            (found.level, DgScalings { d_w: d.clone(), d_z: d, g })
+        }
+        PieceScalings::QuasiNewton => {
+            let settings = crate::mu::descent::DescentSettings { max_iterations: 60, rel_tol: 1e-9 };
+            let up =
+                crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), blocks, &settings).map_err(failed)?;
+            (up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
+        }
+    };
+    if level >= gamma || level_at(ev, sys, &s, f64::INFINITY)? >= gamma {
+        return Ok(None);
+    }
+    let end = dg_crossing_frequencies(sys, ev, &s, gamma)?.into_iter().filter(|&w| w > x).fold(f64::INFINITY, f64::min);
+    for w in crate::interval::check_points(peaks, x, end) {
+        if level_at(ev, sys, &s, w)? >= gamma {
+            return Ok(None);
+        }
+    }
+    Ok(Some(end))
+}
+
+/// Eigenvalue problems the scalar D-G search of [`dg_piece`] may spend per piece.
+const SCALAR_DG_EVALUATIONS: usize = 400;
+
 /// One interval of [`certified_dg_upper`] with the scalings of its ends and its certified level.
 struct Piece {
     lo: f64,

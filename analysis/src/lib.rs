@@ -3,6 +3,7 @@
 //! Computing is kept apart from drawing: the analysis modules return data,
 //! `plot` draws it.
 
+pub mod branch_bound;
 pub mod crossing;
 pub mod disk_margin;
 pub mod expm;

@@ -303,6 +303,10 @@ pub struct MuMarginArgs {
     /// Points of the logarithmic frequency grid (ω = 0 and points around lightly damped poles added).
     #[arg(long, default_value_t = 60)]
     pub points: usize,
+    /// Most boxes of the parameter-space branch and bound on a purely real Δ (as `synth mu
+    /// --boxes`; 0: not run).
+    #[arg(long, default_value_t = 0)]
+    pub boxes: usize,
     /// Output file (standard output when absent).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -333,6 +337,16 @@ pub struct MuArgs {
     /// (at most 3 parameters; 0: no sweep) for a brute-force k_max.
     #[arg(long, default_value_t = 0)]
     pub brute: usize,
+    /// Most parameter boxes of the branch and bound that narrows the gap between the k_max
+    /// bounds (purely real Δ; each box one stability check and one certificate over all
+    /// frequencies, both cores; 0: not run). It stops earlier at a 5 % gap. A rigid launcher
+    /// model costs about 0.2 s a box (docs/mu.md).
+    #[arg(long, default_value_t = 0)]
+    pub boxes: usize,
+    /// Singular values of each term of the fitted model kept in the LFT, relative to ‖A₀‖: a
+    /// smaller value makes the LFT closer to the fitted model and Δ larger (docs/mu.md).
+    #[arg(long, default_value_t = synth::robust::DEFAULT_RANK_TOL)]
+    pub rank_tol: f64,
     /// Output directory.
     #[arg(long, default_value = "out/mu", value_name = "DIR")]
     pub out: PathBuf,

@@ -252,35 +252,9 @@ impl RobustModel {
         Ok(worst)
     }
 
-    /// k_max of the fitted model by brute force: the smallest ‖δ‖∞ over a grid of `per_axis`
-    /// points per parameter on [−k_box, k_box]^q (interior included: an unstable region can be an
-    /// island) at which A(δ) has an eigenvalue with Re ≥ 0; None if none is unstable. Resolution
-    /// 2 k_box / (per_axis − 1) per axis.
+    /// k_max of the fitted model by brute force (see [`brute_force_k_max`]).
     pub fn brute_force_k_max(&self, k_box: f64, per_axis: usize) -> Option<(f64, Vec<f64>)> {
-        let q = self.model.parameters.len();
-        let per_axis = per_axis.max(2);
-        let total = per_axis.pow(q as u32);
-        let mut best: Option<(f64, Vec<f64>)> = None;
-        for idx in 0..total {
-            let mut rest = idx;
-            let delta: Vec<f64> = (0..q)
-                .map(|_| {
-                    let i = rest % per_axis;
-                    rest /= per_axis;
-                    -k_box + 2.0 * k_box * i as f64 / (per_axis - 1) as f64
-                })
-                .collect();
-            let size = delta.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
-            if best.as_ref().is_some_and(|(b, _)| size >= *b) {
-                continue;
-            }
-            let a = self.model.eval(&delta);
-            let unstable = a.eigenvalues().map(|ev| ev.iter().any(|e| e.re >= 0.0)).unwrap_or(false);
-            if unstable {
-                best = Some((size, delta));
-            }
-        }
-        best
+        brute_force_k_max(|d| Some(self.model.eval(d)), self.model.parameters.len(), k_box, per_axis)
     }
 
     /// The LFT of the fitted model, each term truncated to the singular values above
@@ -288,6 +262,51 @@ impl RobustModel {
     pub fn lft(&self, rank_tol: f64) -> Result<Lft, RobustError> {
         Ok(self.model.to_lft(rank_tol)?)
     }
+}
+
+/// k_max by brute force: the smallest ‖δ‖∞ over a grid of `per_axis` points per parameter on
+/// [−k_box, k_box]^q (interior included: an unstable region can be an island) at which the state
+/// matrix `a_of(δ)` has an eigenvalue with Re ≥ 0 (or is not defined: None from `a_of`); None if
+/// no grid point is unstable. Resolution 2 k_box / (per_axis − 1) per axis.
+pub fn brute_force_k_max(
+    a_of: impl Fn(&[f64]) -> Option<Mat<f64>>,
+    q: usize,
+    k_box: f64,
+    per_axis: usize,
+) -> Option<(f64, Vec<f64>)> {
+    let per_axis = per_axis.max(2);
+    let total = per_axis.pow(q as u32);
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for idx in 0..total {
+        let mut rest = idx;
+        let delta: Vec<f64> = (0..q)
+            .map(|_| {
+                let i = rest % per_axis;
+                rest /= per_axis;
+                -k_box + 2.0 * k_box * i as f64 / (per_axis - 1) as f64
+            })
+            .collect();
+        let size = delta.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
+        if best.as_ref().is_some_and(|(b, _)| size >= *b) {
+            continue;
+        }
+        let unstable = match a_of(&delta) {
+            Some(a) => a.eigenvalues().map(|ev| ev.iter().any(|e| e.re >= 0.0)).unwrap_or(true),
+            None => true,
+        };
+        if unstable {
+            best = Some((size, delta));
+        }
+    }
+    best
+}
+
+/// k_max of an LFT's state matrix by brute force ([`brute_force_k_max`]): the model the µ
+/// bounds of `synth mu` are about, where the fitted model differs from it by the truncation.
+pub fn brute_force_k_max_lft(lft: &Lft, k_box: f64, per_axis: usize) -> Option<(f64, Vec<f64>)> {
+    let n = lft.n_states;
+    let a_of = |d: &[f64]| lft.close(d).ok().map(|m| Mat::from_fn(n, n, |i, j| m[(i, j)]));
+    brute_force_k_max(a_of, lft.parameters.len(), k_box, per_axis)
 }
 
 /// The real-µ criterion of the (Mu-µ) iteration (Figure 4-5, step B.1) on one rigid model: the

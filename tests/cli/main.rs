@@ -977,6 +977,36 @@ fn mussv_rank_one_real_is_the_closed_form() {
     assert!(stderr(&o).contains("m.json"), "{}", stderr(&o));
 }
 
+/// With a stiffness uncertainty beside the damping one (ω²(1 + 0.3 δ₁), which cannot
+/// destabilise), k_max is still 2ζω / c = 2. `--boxes` runs the branch and bound: it converges
+/// with its own bounds between 2 / 1.05 and 2, and the reported bounds keep the better of its
+/// and the margin's (here the D-G interval certificate's 1.9924 is the higher).
+#[test]
+fn mu_margin_branch_and_bound_closes_the_gap_on_two_parameters() {
+    let dir = tmp("mu-margin-boxes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("lft.json");
+    let lft = serde_json::json!({
+        "a": [[0.0, 1.0], [-4.0, -0.4]], "b": [[0.0, 0.0], [1.0, 1.0]], "c": [[-1.2, 0.0], [0.0, 0.2]],
+        "d": [[0.0, 0.0], [0.0, 0.0]], "blocks": [[-1, 0], [-1, 0]]
+    });
+    std::fs::write(&input, lft.to_string()).unwrap();
+    let o = synth(&["mu-margin", "--lft", input.to_str().unwrap(), "--boxes", "2000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let bb = &v["branch_and_bound"];
+    assert_eq!(bb["status"], "Converged", "{v}");
+    let (bb_lo, bb_hi) = (bb["k_max_lower"].as_f64().unwrap(), bb["k_max_upper"].as_f64().unwrap());
+    assert!((2.0 / 1.05..=2.0).contains(&bb_lo) && (bb_hi - 2.0).abs() < 1e-6, "[{bb_lo}, {bb_hi}]");
+    let (lo, hi) = (v["k_max_lower"].as_f64().unwrap(), v["k_max_upper"].as_f64().unwrap());
+    let certified = v["k_max_lower_certified"].as_f64().unwrap();
+    assert!(lo >= bb_lo && certified >= bb_lo && certified <= 2.0 + 1e-9 && (hi - 2.0).abs() < 1e-6, "{v}");
+    // without boxes: no branch and bound in the output
+    let o = synth(&["mu-margin", "--lft", input.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["branch_and_bound"].is_null(), "{v}");
+}
+
 /// The damping margin of ẍ + 2ζω ẋ + ω² x = c δ ẋ is exact: stable while c δ < 2ζω, so
 /// k_max = 2ζω / c = 2 for ω = 2, ζ = 0.1, c = 0.2.
 #[test]

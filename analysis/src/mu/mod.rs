@@ -18,6 +18,7 @@ pub mod balance;
 pub mod descent;
 pub mod lower;
 pub mod quasi_newton;
+pub mod scalar_dg;
 pub mod structure;
 pub mod upper;
 

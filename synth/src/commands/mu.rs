@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use analysis::branch_bound::{branch_and_bound, BranchBound, BranchBoundSettings};
 use analysis::crossing::{lower_bound_of_system, CrossingError, CrossingSettings};
 use analysis::mu::{mu_bounds, BlockStructure, MuSettings, MuStatus};
 use analysis::plot::{panels, Format, LineSeries, Panel};
@@ -15,7 +16,7 @@ use models::Kind;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use synth::gains::GainSchedule;
-use synth::robust::{RobustModel, Uncertainty, DEFAULT_RANK_TOL};
+use synth::robust::{brute_force_k_max_lft, RobustModel, Uncertainty};
 
 use crate::args::{Cli, MuArgs, MuMarginArgs, MussvArgs};
 use crate::commands::{vehicle_and_trajectory, UsageError};
@@ -139,8 +140,9 @@ struct LftInput {
     blocks: Vec<[i64; 2]>,
 }
 
-fn margin_json(m: &RobustMargin) -> serde_json::Value {
+fn margin_json(m: &RobustMargin, bb: Option<&BranchBound>) -> serde_json::Value {
     json!({
+        "branch_and_bound": bb,
         "k_max_lower": m.k_max_lower,
         "k_max_upper": m.k_max_upper,
         "lower_bound_method": m.lower_bound_method,
@@ -160,8 +162,9 @@ pub fn run_mu_margin(_cli: &Cli, args: &MuMarginArgs) -> Result<()> {
     let sys = StateSpace::unnamed(a, b, c, d)
         .map_err(|e| usage(format!("{}: {e}", f.display()), "a is n×n, b n×m, c p×n, d p×m"))?;
     let blocks = structure(&input.blocks, f)?;
-    let margin = margin_of(&sys, &blocks, args.points).with_context(|| format!("{}", f.display()))?;
-    emit(&serde_json::to_string_pretty(&margin_json(&margin))?, args.out.as_deref())
+    let mut margin = margin_of(&sys, &blocks, args.points).with_context(|| format!("{}", f.display()))?;
+    let bb = refine_by_boxes(&sys, &blocks, &mut margin, args.boxes).with_context(|| format!("{}", f.display()))?;
+    emit(&serde_json::to_string_pretty(&margin_json(&margin, bb.as_ref()))?, args.out.as_deref())
 }
 
 /// k_max of an LFT. With a purely real Δ (every launcher model), µ's lower bound comes from the
@@ -179,6 +182,37 @@ fn margin_of(sys: &StateSpace, blocks: &BlockStructure, points: usize) -> Result
         }
         Err(e) => Err(e.into()),
     }
+}
+
+/// The branch and bound of `analysis::branch_bound` on a purely real Δ with a finite upper
+/// bound, at most `boxes` boxes (0: not run). Its certified lower bound replaces the margin's
+/// where it is higher, and a nearer destabilising point it finds replaces the upper bound (with
+/// its worst case, Δ's diagonal).
+fn refine_by_boxes(
+    sys: &StateSpace,
+    blocks: &BlockStructure,
+    m: &mut RobustMargin,
+    boxes: usize,
+) -> Result<Option<BranchBound>> {
+    if boxes == 0 || !blocks.all_real() || !m.k_max_upper.is_finite() {
+        return Ok(None);
+    }
+    let settings = BranchBoundSettings { max_boxes: boxes, ..BranchBoundSettings::default() };
+    let bb = branch_and_bound(sys, blocks, m.k_max_upper, &settings)?;
+    if bb.k_max_lower > m.k_max_lower_certified.unwrap_or(0.0) {
+        m.k_max_lower_certified = Some(bb.k_max_lower);
+    }
+    if bb.k_max_lower >= m.k_max_lower {
+        m.k_max_lower = bb.k_max_lower;
+        m.grid_only = false;
+    }
+    if let (Some(worst), Some(w)) = (&bb.worst_delta, bb.worst_omega_rad_s) {
+        m.k_max_upper = bb.k_max_upper;
+        m.critical_frequency_rad_s = w;
+        m.worst_delta =
+            blocks.blocks().iter().zip(worst).flat_map(|(b, &v)| std::iter::repeat_n(v, b.rows())).collect();
+    }
+    Ok(Some(bb))
 }
 
 /// `--uncertain p0=10,t=5,cna=0.2,omega=-0.15,zeta=-0.2`: a size per parameter (± for p0, t and
@@ -223,11 +257,18 @@ struct ModelMargin {
     k_max_upper: f64,
     /// Brute-force k_max of the fitted model over the grid of `--brute` points per axis.
     k_max_brute: Option<f64>,
+    /// The same of the truncated LFT, the model the bounds are about (∞: no unstable point).
+    k_max_brute_lft: Option<f64>,
     critical_frequency_rad_s: f64,
     /// Physical values of the worst-case parameters.
     worst_case: Vec<(String, f64)>,
     /// Where the k_max upper bound comes from (see `margin_of`).
     lower_bound_method: String,
+    /// The branch and bound in parameter space (`--boxes`), when it ran: its own bounds and
+    /// cost. Its lower bound holds at every frequency; where it is above the others it is the
+    /// reported `k_max_lower` (and `k_max_lower_certified`), and its upper bound replaces
+    /// `k_max_upper` when it found a nearer destabilising point.
+    branch_and_bound: Option<BranchBound>,
     status: String,
     /// [ω (rad/s), µ lower, µ upper] on the frequency grid, for the figures of `synth report --mu`.
     mu_curve: Vec<[f64; 3]>,
@@ -274,6 +315,12 @@ fn margins_file(gains: &Path, kind: Kind, table: &[ModelMargin]) -> serde_json::
 
 pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
     let unc = parse_uncertainty(&args.uncertain)?;
+    if !(args.rank_tol.is_finite() && (0.0..1.0).contains(&args.rank_tol)) {
+        return Err(usage(
+            format!("--rank-tol {} is not a number in [0, 1)", args.rank_tol),
+            "e.g. --rank-tol 1e-6 (the default is 1e-4)",
+        ));
+    }
     let gains = GainSchedule::from_file(&args.gains)?;
     let (vehicle, trajectory) = vehicle_and_trajectory(cli)?;
     let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
@@ -285,17 +332,19 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
         for &p0 in &args.p0_deg_s {
             let rm = RobustModel::build(&vehicle, &trajectory, &gains, kind, t, p0, &unc)?;
             let fit_error = rm.fit_error(&vehicle, &trajectory, &gains, 4)?;
-            let lft = rm.lft(DEFAULT_RANK_TOL)?;
+            let lft = rm.lft(args.rank_tol)?;
             let sys = lft.stability_system()?;
             let blocks = BlockStructure::from_mussv(&lft.mussv_blocks())?;
             let names: Vec<String> = rm.model.parameters.iter().map(|p| p.name.clone()).collect();
-            let k_max_brute = if args.brute > 1 && names.len() <= 3 {
-                Some(rm.brute_force_k_max(3.0, args.brute).map_or(f64::INFINITY, |(k, _)| k))
+            let (k_max_brute, k_max_brute_lft) = if args.brute > 1 && names.len() <= 3 {
+                let k = |r: Option<(f64, Vec<f64>)>| Some(r.map_or(f64::INFINITY, |(k, _)| k));
+                (k(rm.brute_force_k_max(3.0, args.brute)), k(brute_force_k_max_lft(&lft, 3.0, args.brute)))
             } else {
-                None
+                (None, None)
             };
             let entry = match margin_of(&sys, &blocks, args.points) {
-                Ok(m) => {
+                Ok(mut m) => {
+                    let bb = refine_by_boxes(&sys, &blocks, &mut m, args.boxes)?;
                     // Δ's diagonal → one δ per parameter (the first entry of its block).
                     let mut at = 0;
                     let worst_case = lft
@@ -320,9 +369,11 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                         k_max_lower_certified: m.k_max_lower_certified,
                         k_max_upper: m.k_max_upper,
                         k_max_brute,
+                        k_max_brute_lft,
                         critical_frequency_rad_s: m.critical_frequency_rad_s,
                         worst_case,
                         lower_bound_method: m.lower_bound_method.into(),
+                        branch_and_bound: bb,
                         status: "ok".into(),
                         mu_curve,
                     }
@@ -337,9 +388,11 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                     k_max_lower_certified: None,
                     k_max_upper: 0.0,
                     k_max_brute,
+                    k_max_brute_lft,
                     critical_frequency_rad_s: f64::NAN,
                     worst_case: Vec::new(),
                     lower_bound_method: "none".into(),
+                    branch_and_bound: None,
                     status: format!("{e:#}"),
                     mu_curve: Vec::new(),
                 },
@@ -355,7 +408,8 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
          is stable). Lower bound from the µ upper bound on the frequency grid (or the certified one where it is \
          higher), upper bound from a destabilising perturbation. Certified: the lower bound from the \
          better of the balanced (D only) and the D-G µ bounds, shown by a Hamiltonian test to hold \
-         between the grid's frequencies too.\n\n| T (s) | P0 (deg/s) | parameters | Δ blocks | fit error | k_max lower | k_max lower (certified) | k_max upper | brute force | ω crit (rad/s) | worst case | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         between the grid's frequencies too, or from the branch and bound in parameter space (`--boxes`) where it \
+         is higher.\n\n| T (s) | P0 (deg/s) | parameters | Δ blocks | fit error | k_max lower | k_max lower (certified) | k_max upper | brute force (fit, LFT) | branch and bound | ω crit (rad/s) | worst case | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         args.gains.display()
     );
     for m in &table {
@@ -363,7 +417,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
         let blocks: Vec<String> = m.blocks.iter().map(|b| (-b[0]).to_string()).collect();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.1e} | {:.4} | {} | {:.4} | {} | {:.4} | {} | {} |",
+            "| {} | {} | {} | {} | {:.1e} | {:.4} | {} | {:.4} | {} | {} | {:.4} | {} | {} |",
             m.t_s,
             m.p0_deg_s,
             m.parameters.join(", "),
@@ -372,7 +426,14 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
             m.k_max_lower,
             m.k_max_lower_certified.map_or("not certified".to_string(), |k| format!("{k:.4}")),
             m.k_max_upper,
-            m.k_max_brute.map_or("—".to_string(), |k| format!("{k:.4}")),
+            match (m.k_max_brute, m.k_max_brute_lft) {
+                (Some(a), Some(b)) => format!("{a:.4}, {b:.4}"),
+                _ => "—".to_string(),
+            },
+            m.branch_and_bound.as_ref().map_or("—".to_string(), |b| format!(
+                "[{:.4}, {:.4}], {} boxes, {:?}",
+                b.k_max_lower, b.k_max_upper, b.boxes_examined, b.status
+            )),
             m.critical_frequency_rad_s,
             worst.join(", "),
             m.status
@@ -412,9 +473,11 @@ mod tests {
             k_max_lower_certified: Some(0.5),
             k_max_upper: f64::INFINITY,
             k_max_brute: None,
+            k_max_brute_lft: None,
             critical_frequency_rad_s: f64::NAN,
             worst_case: vec![("cna".into(), 0.3)],
             lower_bound_method: "parameter-space crossing".into(),
+            branch_and_bound: None,
             status: "ok".into(),
             mu_curve: vec![[0.0, 0.1, 0.2], [1.0, 0.5, 0.8]],
         };
