@@ -70,6 +70,12 @@ fn bench(cr: &mut Criterion) {
         qn.iterations,
         100.0 * (qn.value / full.upper - 1.0)
     );
+    let scalar = scalar_dg_bound(m.as_ref(), &s, 400, 0.0).expect("scalar D-G");
+    eprintln!(
+        "scalar D-G bound {:.6} (one d and g per block), {:.2} % above the SDP bound",
+        scalar.level,
+        100.0 * (scalar.level / full.upper - 1.0)
+    );
     let mut g = cr.benchmark_group("mu");
     g.bench_function("upper_bound_quasi_newton_14x14_four_repeated_real", |bch| {
         bch.iter(|| upper_bound_quasi_newton(black_box(m.as_ref()), &s, &qn_settings).expect("quasi-Newton"))

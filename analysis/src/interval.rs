@@ -155,7 +155,7 @@ pub fn certified_balanced_upper(
     grid: &[f64],
 ) -> Result<Option<f64>, IntervalError> {
     let ev = FrequencyEvaluator::new(sys).map_err(|e| IntervalError::Numerical(e.to_string()))?;
-    let scaled = |w: f64| balanced_at(sys, &ev, blocks, w, f64::INFINITY);
+    let scaled = |w: f64| balanced_at(sys, &ev, blocks, w, MAX_SCALING_RATIO);
     let mut points: Vec<f64> = grid.to_vec();
     points.push(f64::INFINITY);
     let mut worst = 0.0_f64;
@@ -211,9 +211,11 @@ fn balanced_at(
     .map_err(|e| IntervalError::Numerical(e.to_string()))
 }
 
-/// Largest ratio between two blocks' scalings in [`balanced_piece`]: beyond it H(γ) is too
-/// ill-conditioned for its imaginary eigenvalues to be found reliably (an Osborne D at ω = 0,
-/// where a channel vanishes, can reach 1e8).
+/// Largest ratio between two blocks' scalings in [`balanced_piece`] and
+/// [`certified_balanced_upper`]: beyond it H(γ) is too ill-conditioned for its imaginary
+/// eigenvalues to be found reliably (an Osborne D at ω = 0, where a channel vanishes, reached
+/// 1e16 on the oscillator of `branch_bound`'s test, and the crossings near its natural
+/// frequency were missed).
 const MAX_SCALING_RATIO: f64 = 1e3;
 
 /// Whether σ̄(G(jω)) < γ at each of `points` (the safety check of a piece: a crossing lost to

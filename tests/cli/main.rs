@@ -1046,6 +1046,12 @@ fn mu_bad_uncertainty_is_bad_input_and_writes_nothing() {
         synth(&["mu", "--gains", table.to_str().unwrap(), "--uncertain", "cna=nan", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(!out.exists());
+    for tol in ["nan", "2"] {
+        let o = synth(&["mu", "--gains", table.to_str().unwrap(), "--rank-tol", tol, "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("--rank-tol") && stderr(&o).contains("hint:"), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
 }
 
 // ---- synth validate ----------------------------------------------------------
