@@ -420,20 +420,7 @@ pub fn branch_and_bound(
 mod tests {
     use super::*;
     use crate::crossing::{lower_bound_of_system, CrossingSettings};
-    use crate::uncertain::{Monomial, ParametricModel, UncertainParameter};
-
-    /// Deterministic uniform(−1, 1) (SplitMix64).
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
+    use crate::test_models::{brute_force_k_max, random_three_parameter_model, Rng};
 
     /// A + B Δ (I − D Δ)⁻¹ C written out, for the check of `box_system`.
     fn closed(sys: &StateSpace, diag: &[f64]) -> Mat<f64> {
@@ -469,6 +456,48 @@ mod tests {
         }
     }
 
+    /// The box certificate itself, against sampling: on random three-parameter models and
+    /// random boxes of every size (half-widths 0.02 to 1, centres within [−1.5, 1.5]³), every box
+    /// certified is stable at its 8 corners and 60 random points inside (the model's own A(δ),
+    /// not its LFT), and boxes holding an unstable sample are never certified. Enough boxes of
+    /// both kinds occur for the test to mean something.
+    #[test]
+    fn certified_boxes_are_stable_where_sampled() {
+        let mut rng = Rng(23);
+        let (mut certified, mut refused_unstable) = (0, 0);
+        for _ in 0..4 {
+            let model = random_three_parameter_model(&mut rng);
+            let lft = model.to_lft(0.0).unwrap();
+            let sys = lft.stability_system().unwrap();
+            let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+            if lft.blocks.len() != 3 {
+                continue;
+            }
+            let sizes: Vec<usize> = lft.blocks.iter().map(|b| b.1).collect();
+            for _ in 0..25 {
+                let half = 0.02 * 50f64.powf(0.5 * (rng.next() + 1.0));
+                let centre: Vec<f64> = (0..3).map(|_| 1.5 * rng.next()).collect();
+                let radius = vec![half; 3];
+                let mut points: Vec<Vec<f64>> = (0..8)
+                    .map(|k| (0..3).map(|i| centre[i] + if k >> i & 1 == 1 { half } else { -half }).collect())
+                    .collect();
+                points.extend((0..60).map(|_| (0..3).map(|i| centre[i] + half * rng.next()).collect()));
+                let any_unstable =
+                    points.iter().any(|d| eigenvalues(&model.eval(d)).unwrap().iter().any(|e| e.re >= 0.0));
+                let centre_stable = abscissa(&sys, &sizes, &centre).unwrap().re < 0.0;
+                let ok = centre_stable && {
+                    let boxed = box_system(&sys, &sizes, &centre, &radius).unwrap();
+                    certify_box(&boxed, &blocks, 200, true).unwrap_or(false)
+                };
+                assert!(!(ok && any_unstable), "box at {centre:?} ± {half} certified with an unstable sample");
+                certified += usize::from(ok);
+                refused_unstable += usize::from(any_unstable);
+            }
+        }
+        println!("{certified} boxes certified, {refused_unstable} with unstable samples refused");
+        assert!(certified >= 10 && refused_unstable >= 10, "{certified} certified, {refused_unstable} unstable");
+    }
+
     /// The damped oscillator (ω = 2, ζ = 0.1, stiffness ×(1 + 0.3 δ₁), damping − 0.2 δ₂):
     /// k_max = 2ζω/c = 2 exactly. The balanced bound of the whole box proves only 0.4986
     /// (`robust_margin`'s test); the boxes bring the lower bound within 5 % of 2.
@@ -478,6 +507,12 @@ mod tests {
         let lft = model.to_lft(0.0).unwrap();
         let sys = lft.stability_system().unwrap();
         let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+        // The box [−3, 3]² holds unstable points (δ₂ > 2) and must not be certified (it was, when
+        // Osborne's D at ω = 0 reached a ratio of 1e16 and the Hamiltonian lost its crossings);
+        // [−1.9, 1.9]² is stable and is certified.
+        let boxed = |r: f64| box_system(&sys, &[1, 1], &[0.0, 0.0], &[r, r]).unwrap();
+        assert!(!certify_box(&boxed(3.0), &blocks, 200, true).unwrap());
+        assert!(certify_box(&boxed(1.9), &blocks, 200, true).unwrap());
         let bb = branch_and_bound(&sys, &blocks, 2.0, &BranchBoundSettings::default()).unwrap();
         println!("{bb:?}");
         assert_eq!(bb.status, BranchBoundStatus::Converged);
@@ -499,20 +534,9 @@ mod tests {
     #[test]
     fn random_models_are_bracketed_around_a_brute_force_sweep() {
         let mut rng = Rng(7);
-        let n = 4;
         let (mut compared, mut converged) = (0, 0);
         for case in 0..4 {
-            let r = Mat::from_fn(n, n, |_, _| rng.next());
-            let alpha = eigenvalues(&r).unwrap().iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max);
-            let a0 = Mat::from_fn(n, n, |i, j| r[(i, j)] - if i == j { alpha + 0.3 } else { 0.0 });
-            let params: Vec<UncertainParameter> =
-                (0..3).map(|i| UncertainParameter::new(&format!("p{i}"), 0.0, -1.0, 1.0).unwrap()).collect();
-            let exps = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [2, 0, 0], [1, 1, 0], [0, 1, 1]];
-            let terms = exps
-                .iter()
-                .map(|e| Monomial { exponents: e.to_vec(), matrix: Mat::from_fn(n, n, |_, _| 0.4 * rng.next()) })
-                .collect();
-            let model = ParametricModel::new(params, n, a0, terms).unwrap();
+            let model = random_three_parameter_model(&mut rng);
             let lft = model.to_lft(0.0).unwrap();
             let sys = lft.stability_system().unwrap();
             let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
@@ -523,19 +547,7 @@ mod tests {
             let Some((known, _)) = lower_bound_of_system(&sys, &blocks, &crossing).unwrap() else { continue };
             let settings = BranchBoundSettings { max_boxes: 600, ..BranchBoundSettings::default() };
             let bb = branch_and_bound(&sys, &blocks, 1.0 / known.mu_lower, &settings).unwrap();
-            let per = 41;
-            let h = 4.0 / (per - 1) as f64;
-            let mut brute = f64::INFINITY;
-            for i in 0..per * per * per {
-                let d = [i % per, (i / per) % per, i / (per * per)].map(|k| -2.0 + h * k as f64);
-                let size = d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-                if size >= brute {
-                    continue;
-                }
-                if eigenvalues(&model.eval(&d)).unwrap().iter().any(|e| e.re >= 0.0) {
-                    brute = size;
-                }
-            }
+            let (brute, h) = brute_force_k_max(&model);
             println!(
                 "case {case}: k_max in [{:.5}, {:.5}], brute force {brute}, {} boxes ({} certified), {:?}",
                 bb.k_max_lower, bb.k_max_upper, bb.boxes_examined, bb.boxes_certified, bb.status

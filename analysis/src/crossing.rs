@@ -329,7 +329,8 @@ mod tests {
     use super::*;
     use crate::mu::lower::check_destabilising;
     use crate::mu::BlockStructure;
-    use crate::uncertain::{Monomial, ParametricModel, UncertainParameter};
+    use crate::test_models::{brute_force_k_max, random_three_parameter_model, Rng};
+    use crate::uncertain::{ParametricModel, UncertainParameter};
     use faer::c64;
 
     fn a_of(model: &ParametricModel) -> impl Fn(&[f64]) -> Result<Mat<f64>, String> + '_ {
@@ -364,19 +365,6 @@ mod tests {
         assert!(residual < 1e-9, "residual {residual:e}");
     }
 
-    /// Deterministic uniform(−1, 1) (SplitMix64).
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
-
     /// Random stable 4-state systems with three parameters entering linearly, quadratically and
     /// bilinearly: the search agrees with a brute-force sweep of the whole box (interior
     /// included) to the sweep's resolution, and never claims less than the sweep's minimum
@@ -384,37 +372,12 @@ mod tests {
     #[test]
     fn random_models_agree_with_a_brute_force_sweep() {
         let mut rng = Rng(7);
-        let n = 4;
         let mut compared = 0;
         for case in 0..12 {
-            // A stable A0: a random matrix shifted left of its spectral abscissa.
-            let r = Mat::from_fn(n, n, |_, _| rng.next());
-            let alpha = eigenvalues(&r).unwrap().iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max);
-            let a0 = Mat::from_fn(n, n, |i, j| r[(i, j)] - if i == j { alpha + 0.3 } else { 0.0 });
-            let params: Vec<UncertainParameter> =
-                (0..3).map(|i| UncertainParameter::new(&format!("p{i}"), 0.0, -1.0, 1.0).unwrap()).collect();
-            let exps = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [2, 0, 0], [1, 1, 0], [0, 1, 1]];
-            let terms = exps
-                .iter()
-                .map(|e| Monomial { exponents: e.to_vec(), matrix: Mat::from_fn(n, n, |_, _| 0.4 * rng.next()) })
-                .collect();
-            let model = ParametricModel::new(params, n, a0, terms).unwrap();
+            let model = random_three_parameter_model(&mut rng);
             let settings = CrossingSettings { k_box: 2.0, ..CrossingSettings::default() };
             let found = smallest_destabilising(&a_of(&model), 3, &settings).unwrap().crossing;
-            // Brute force: the smallest ‖δ‖∞ over an unstable point of a 41³ grid of [−2, 2]³.
-            let per = 41;
-            let h = 4.0 / (per - 1) as f64;
-            let mut brute = f64::INFINITY;
-            for i in 0..per * per * per {
-                let d = [i % per, (i / per) % per, i / (per * per)].map(|k| -2.0 + h * k as f64);
-                let size = d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-                if size >= brute {
-                    continue;
-                }
-                if eigenvalues(&model.eval(&d)).unwrap().iter().any(|e| e.re >= 0.0) {
-                    brute = size;
-                }
-            }
+            let (brute, h) = brute_force_k_max(&model);
             println!("case {case}: search {:?}, brute force {brute}", found.as_ref().map(|f| f.k));
             match found {
                 Some(f) => {

@@ -20,6 +20,8 @@ pub mod robust_margin;
 pub mod schur;
 pub mod state_space;
 pub mod structure;
+#[cfg(test)]
+mod test_models;
 pub mod time_response;
 pub mod uncertain;
 pub mod zeros;

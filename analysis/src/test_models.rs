@@ -1,0 +1,57 @@
+//! Test models shared by the parameter-space tests of `crossing` and `branch_bound` (compiled
+//! for tests only).
+
+use faer::Mat;
+
+use crate::schur::eigenvalues;
+use crate::uncertain::{Monomial, ParametricModel, UncertainParameter};
+
+/// Deterministic uniform(−1, 1) (SplitMix64).
+pub(crate) struct Rng(pub u64);
+
+impl Rng {
+    pub(crate) fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// A stable 4-state A(δ) with three parameters entering linearly, quadratically and
+/// bilinearly: A0 a random matrix shifted 0.3 left of its spectral abscissa, six random terms.
+pub(crate) fn random_three_parameter_model(rng: &mut Rng) -> ParametricModel {
+    let n = 4;
+    let r = Mat::from_fn(n, n, |_, _| rng.next());
+    let alpha = eigenvalues(&r).unwrap().iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max);
+    let a0 = Mat::from_fn(n, n, |i, j| r[(i, j)] - if i == j { alpha + 0.3 } else { 0.0 });
+    let params: Vec<UncertainParameter> =
+        (0..3).map(|i| UncertainParameter::new(&format!("p{i}"), 0.0, -1.0, 1.0).unwrap()).collect();
+    let exps = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [2, 0, 0], [1, 1, 0], [0, 1, 1]];
+    let terms = exps
+        .iter()
+        .map(|e| Monomial { exponents: e.to_vec(), matrix: Mat::from_fn(n, n, |_, _| 0.4 * rng.next()) })
+        .collect();
+    ParametricModel::new(params, n, a0, terms).unwrap()
+}
+
+/// The smallest ‖δ‖∞ over an unstable point of a 41³ grid of [−2, 2]³ (interior included), and
+/// the grid step 0.1.
+pub(crate) fn brute_force_k_max(model: &ParametricModel) -> (f64, f64) {
+    let per = 41;
+    let h = 4.0 / (per - 1) as f64;
+    let mut brute = f64::INFINITY;
+    for i in 0..per * per * per {
+        let d = [i % per, (i / per) % per, i / (per * per)].map(|k| -2.0 + h * k as f64);
+        let size = d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        if size >= brute {
+            continue;
+        }
+        if eigenvalues(&model.eval(&d)).unwrap().iter().any(|e| e.re >= 0.0) {
+            brute = size;
+        }
+    }
+    (brute, h)
+}
