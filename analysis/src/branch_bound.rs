@@ -67,11 +67,15 @@ pub struct BranchBoundSettings {
     /// Also try the full D-G scalings of the quasi-Newton bound where the balanced and the
     /// scalar D-G pieces fail (repeated blocks: far tighter, far dearer).
     pub full_dg: bool,
+    /// Half-width of a cube about the origin already known to be stable (a certified k_max
+    /// lower bound of the whole box, valid at every frequency; 0: none). Boxes inside it are
+    /// counted certified without being examined.
+    pub known_stable: f64,
 }
 
 impl Default for BranchBoundSettings {
     fn default() -> Self {
-        Self { target_ratio: 1.05, max_boxes: 20_000, max_pieces: 200, full_dg: true }
+        Self { target_ratio: 1.05, max_boxes: 20_000, max_pieces: 200, full_dg: true, known_stable: 0.0 }
     }
 }
 
@@ -81,6 +85,12 @@ impl BranchBoundSettings {
             return Err(BranchBoundError::InvalidSetting {
                 name: "target_ratio",
                 reason: format!("{} is not a finite number above 1", self.target_ratio),
+            });
+        }
+        if !(self.known_stable.is_finite() && self.known_stable >= 0.0) {
+            return Err(BranchBoundError::InvalidSetting {
+                name: "known_stable",
+                reason: format!("{} is not a finite non-negative number", self.known_stable),
             });
         }
         for (name, v) in [("max_boxes", self.max_boxes), ("max_pieces", self.max_pieces)] {
@@ -117,6 +127,9 @@ pub struct BranchBound {
     pub boxes_certified: usize,
     /// Boxes still open when the search stopped (all at distance ≥ `k_max_lower`).
     pub boxes_open: usize,
+    /// The nearest of them, (centre, half-widths), one value per block: where the search
+    /// stalled (its distance is `k_max_lower`); None when none is left.
+    pub nearest_open: Option<(Vec<f64>, Vec<f64>)>,
     pub status: BranchBoundStatus,
 }
 
@@ -133,6 +146,11 @@ impl ParamBox {
         // min over the box of ‖δ‖∞: each coordinate at its own nearest point to 0
         let distance = centre.iter().zip(&radius).map(|(c, r)| (c.abs() - r).max(0.0)).fold(0.0, f64::max);
         Self { centre, radius, distance }
+    }
+
+    /// Whether the box lies in the cube [−k, k]^q.
+    fn inside(&self, k: f64) -> bool {
+        self.centre.iter().zip(&self.radius).all(|(c, r)| c.abs() + r <= k)
     }
 
     fn halves(&self) -> [ParamBox; 2] {
@@ -369,7 +387,12 @@ pub fn branch_and_bound(
         while batch.len() < threads && examined < settings.max_boxes {
             match heap.peek() {
                 Some(b) if upper > settings.target_ratio * b.distance => {
-                    batch.push(heap.pop().expect("peeked"));
+                    let b = heap.pop().expect("peeked");
+                    if b.inside(settings.known_stable) {
+                        certified += 1;
+                        continue;
+                    }
+                    batch.push(b);
                     examined += 1;
                 }
                 _ => break,
@@ -412,6 +435,7 @@ pub fn branch_and_bound(
         boxes_examined: examined,
         boxes_certified: certified,
         boxes_open: heap.len(),
+        nearest_open: heap.peek().map(|b| (b.centre.clone(), b.radius.clone())),
         status,
     })
 }
@@ -518,6 +542,11 @@ mod tests {
         assert_eq!(bb.status, BranchBoundStatus::Converged);
         assert!(bb.k_max_lower <= 2.0 && bb.k_max_lower >= 2.0 / 1.05, "{bb:?}");
         assert_eq!(bb.k_max_upper, 2.0);
+        // with the cube [−1.9, 1.9]² known stable, the same bounds in fewer boxes
+        let known = BranchBoundSettings { known_stable: 1.9, ..BranchBoundSettings::default() };
+        let seeded = branch_and_bound(&sys, &blocks, 2.0, &known).unwrap();
+        println!("{seeded:?}");
+        assert!(seeded.k_max_lower >= 2.0 / 1.05 && seeded.boxes_examined < bb.boxes_examined, "{seeded:?}");
         // a too-optimistic upper bound is corrected by the search itself, to the exact value
         let bb = branch_and_bound(&sys, &blocks, 3.0, &BranchBoundSettings::default()).unwrap();
         println!("{bb:?}");
@@ -575,6 +604,9 @@ mod tests {
         let bad = BranchBoundSettings { target_ratio: 1.0, ..Default::default() };
         let e = branch_and_bound(&sys, &blocks, 2.0, &bad).unwrap_err();
         assert!(e.to_string().contains("target_ratio"), "{e}");
+        let bad = BranchBoundSettings { known_stable: -1.0, ..Default::default() };
+        let e = branch_and_bound(&sys, &blocks, 2.0, &bad).unwrap_err();
+        assert!(e.to_string().contains("known_stable"), "{e}");
         let e = branch_and_bound(&sys, &blocks, f64::NAN, &Default::default()).unwrap_err();
         assert!(matches!(e, BranchBoundError::InvalidUpper(_)), "{e}");
         let complex = BlockStructure::from_mussv(&[[1, 0], [1, 0]]).unwrap();

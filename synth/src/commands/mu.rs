@@ -197,7 +197,11 @@ fn refine_by_boxes(
     if boxes == 0 || !blocks.all_real() || !m.k_max_upper.is_finite() {
         return Ok(None);
     }
-    let settings = BranchBoundSettings { max_boxes: boxes, ..BranchBoundSettings::default() };
+    let settings = BranchBoundSettings {
+        max_boxes: boxes,
+        known_stable: m.k_max_lower_certified.filter(|k| k.is_finite()).unwrap_or(0.0),
+        ..BranchBoundSettings::default()
+    };
     let bb = branch_and_bound(sys, blocks, m.k_max_upper, &settings)?;
     if bb.k_max_lower > m.k_max_lower_certified.unwrap_or(0.0) {
         m.k_max_lower_certified = Some(bb.k_max_lower);
