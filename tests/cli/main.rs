@@ -1005,6 +1005,14 @@ fn mu_margin_branch_and_bound_closes_the_gap_on_two_parameters() {
     let o = synth(&["mu-margin", "--lft", input.to_str().unwrap()]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v["branch_and_bound"].is_null(), "{v}");
+    // a complex block: refused, not skipped
+    let mut complex = lft.clone();
+    complex["blocks"] = serde_json::json!([[1, 0], [1, 0]]);
+    std::fs::write(&input, complex.to_string()).unwrap();
+    let o = synth(&["mu-margin", "--lft", input.to_str().unwrap(), "--boxes", "10"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--boxes") && stderr(&o).contains("hint:"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
 }
 
 /// The damping margin of ẍ + 2ζω ẋ + ω² x = c δ ẋ is exact: stable while c δ < 2ζω, so

@@ -194,8 +194,20 @@ fn refine_by_boxes(
     m: &mut RobustMargin,
     boxes: usize,
 ) -> Result<Option<BranchBound>> {
-    if boxes == 0 || !blocks.all_real() || !m.k_max_upper.is_finite() {
+    if boxes == 0 {
         return Ok(None);
+    }
+    if !blocks.all_real() {
+        return Err(usage(
+            "--boxes: the branch and bound works in real parameter space, and Δ has a complex block".into(),
+            "run without --boxes, or with repeated real blocks only ([-n, 0])",
+        ));
+    }
+    if !m.k_max_upper.is_finite() {
+        anyhow::bail!(
+            "--boxes: no destabilising perturbation was found (k_max upper bound ∞), and the branch and bound \
+             searches below one"
+        );
     }
     let settings = BranchBoundSettings {
         max_boxes: boxes,
@@ -348,7 +360,11 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
             };
             let entry = match margin_of(&sys, &blocks, args.points) {
                 Ok(mut m) => {
-                    let bb = refine_by_boxes(&sys, &blocks, &mut m, args.boxes)?;
+                    // A failure of the branch and bound leaves the margin as it was and says so.
+                    let (bb, status) = match refine_by_boxes(&sys, &blocks, &mut m, args.boxes) {
+                        Ok(bb) => (bb, "ok".to_string()),
+                        Err(e) => (None, format!("branch and bound: {e:#}")),
+                    };
                     // Δ's diagonal → one δ per parameter (the first entry of its block).
                     let mut at = 0;
                     let worst_case = lft
@@ -378,7 +394,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                         worst_case,
                         lower_bound_method: m.lower_bound_method.into(),
                         branch_and_bound: bb,
-                        status: "ok".into(),
+                        status,
                         mu_curve,
                     }
                 }
