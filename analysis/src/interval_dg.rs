@@ -147,7 +147,7 @@ pub enum PieceScalings {
     /// One d_i and one g_i per block ([`crate::mu::scalar_dg`]): a few milliseconds.
     Scalar,
     /// Full Hermitian D and G per block by the quasi-Newton bound
-    /// ([`crate::mu::quasi_newton`], 200 steps): tighter on repeated blocks, a hundred times
+    /// ([`crate::mu::quasi_newton`], [`PIECE_QUASI_NEWTON_STEPS`] steps): tighter on repeated blocks, a hundred times
     /// dearer.
     QuasiNewton,
 }
@@ -177,7 +177,8 @@ pub fn dg_piece(
             (found.level, DgScalings { d_w: d.clone(), d_z: d, g })
         }
         PieceScalings::QuasiNewton => {
-            let settings = crate::mu::descent::DescentSettings { max_iterations: 60, rel_tol: 1e-9 };
+            let settings =
+                crate::mu::descent::DescentSettings { max_iterations: PIECE_QUASI_NEWTON_STEPS, rel_tol: 1e-9 };
             let up =
                 crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), blocks, &settings).map_err(failed)?;
             (up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
@@ -194,6 +195,12 @@ pub fn dg_piece(
     }
     Ok(Some(end))
 }
+
+/// L-BFGS steps of the quasi-Newton scalings of a [`dg_piece`]. Fewer than the margin's 200:
+/// on the launcher at (55 s, 20 deg/s) the branch and bound reached 0.8385 in 300 boxes and
+/// 59 s with 60 steps, against 0.5590 in 1 min 56 s with 200 (a piece needs the level below 1,
+/// not at its minimum; docs/performance.md).
+const PIECE_QUASI_NEWTON_STEPS: usize = 60;
 
 /// Eigenvalue problems the scalar D-G search of [`dg_piece`] may spend per piece.
 const SCALAR_DG_EVALUATIONS: usize = 400;

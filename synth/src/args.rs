@@ -303,8 +303,8 @@ pub struct MuMarginArgs {
     /// Points of the logarithmic frequency grid (ω = 0 and points around lightly damped poles added).
     #[arg(long, default_value_t = 60)]
     pub points: usize,
-    /// Most boxes of the parameter-space branch and bound on a purely real Δ (as `synth mu
-    /// --boxes`; 0: not run).
+    /// Most boxes of the parameter-space branch and bound on a purely real Δ, as for `synth mu`
+    /// (0: not run).
     #[arg(long, default_value_t = 0)]
     pub boxes: usize,
     /// Output file (standard output when absent).
