@@ -272,7 +272,8 @@ const MIN_PROGRESS: f64 = 1e-3;
 
 /// Whether µ of the box's M(jω) stays below 1 at every ω ≥ 0: a chain of pieces from ω = 0,
 /// each certified by the balanced bound where it holds, else by the scalar D-G bound (the real
-/// parameters' G); false when neither certifies the frontier or after `max_pieces` pieces.
+/// parameters' G), else (`full_dg`, repeated blocks) by the quasi-Newton bound's full D and G;
+/// false when none certifies the frontier or after `max_pieces` pieces.
 fn certify_box(
     sys: &StateSpace,
     blocks: &BlockStructure,
