@@ -446,6 +446,7 @@ mod tests {
     use super::*;
     use crate::crossing::{lower_bound_of_system, CrossingSettings};
     use crate::test_models::{brute_force_k_max, random_three_parameter_model, Rng};
+    use crate::uncertain::ParametricModel;
 
     /// A + B Δ (I − D Δ)⁻¹ C written out, for the check of `box_system`.
     fn closed(sys: &StateSpace, diag: &[f64]) -> Mat<f64> {
@@ -481,6 +482,16 @@ mod tests {
         }
     }
 
+    /// The block sizes, stability system and structure of a model's exact LFT, when every one
+    /// of its three parameters has a block (a parameter can drop out of a random model).
+    fn three_block_system(model: &ParametricModel) -> Option<(Vec<usize>, StateSpace, BlockStructure)> {
+        let lft = model.to_lft(0.0).unwrap();
+        let sys = lft.stability_system().unwrap();
+        let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+        let sizes: Vec<usize> = lft.blocks.iter().map(|b| b.1).collect();
+        (sizes.len() == 3).then_some((sizes, sys, blocks))
+    }
+
     /// The box certificate itself, against sampling: on random three-parameter models and
     /// random boxes of every size (half-widths 0.02 to 1, centres within [−1.5, 1.5]³), every box
     /// certified is stable at its 8 corners and 60 random points inside (the model's own A(δ),
@@ -492,13 +503,7 @@ mod tests {
         let (mut certified, mut refused_unstable) = (0, 0);
         for _ in 0..4 {
             let model = random_three_parameter_model(&mut rng);
-            let lft = model.to_lft(0.0).unwrap();
-            let sys = lft.stability_system().unwrap();
-            let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
-            if lft.blocks.len() != 3 {
-                continue;
-            }
-            let sizes: Vec<usize> = lft.blocks.iter().map(|b| b.1).collect();
+            let Some((sizes, sys, blocks)) = three_block_system(&model) else { continue };
             for _ in 0..25 {
                 let half = 0.02 * 50f64.powf(0.5 * (rng.next() + 1.0));
                 let centre: Vec<f64> = (0..3).map(|_| 1.5 * rng.next()).collect();
@@ -567,12 +572,7 @@ mod tests {
         let (mut compared, mut converged) = (0, 0);
         for case in 0..4 {
             let model = random_three_parameter_model(&mut rng);
-            let lft = model.to_lft(0.0).unwrap();
-            let sys = lft.stability_system().unwrap();
-            let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
-            if lft.blocks.len() != 3 {
-                continue;
-            }
+            let Some((_, sys, blocks)) = three_block_system(&model) else { continue };
             let crossing = CrossingSettings { k_box: 2.0, ..CrossingSettings::default() };
             let Some((known, _)) = lower_bound_of_system(&sys, &blocks, &crossing).unwrap() else { continue };
             let settings = BranchBoundSettings { max_boxes: 600, ..BranchBoundSettings::default() };
