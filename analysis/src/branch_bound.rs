@@ -232,8 +232,7 @@ pub fn box_system(sys: &StateSpace, sizes: &[usize], centre: &[f64], radius: &[f
 
 /// The eigenvalue of largest real part of A(δ) = A + B Δ (I − D Δ)⁻¹ C.
 fn abscissa(sys: &StateSpace, sizes: &[usize], delta: &[f64]) -> Result<num_complex::Complex64, String> {
-    let zero = vec![0.0; delta.len()];
-    let a = box_system(sys, sizes, delta, &zero)?.a;
+    let a = crate::crossing::closed_state_matrix(sys, sizes, delta)?;
     let ev = eigenvalues(&a).map_err(|_| "the Schur form did not converge".to_string())?;
     Ok(ev.into_iter().max_by(|x, y| x.re.total_cmp(&y.re)).unwrap_or_default())
 }

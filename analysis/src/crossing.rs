@@ -265,6 +265,26 @@ where
     })
 }
 
+/// A(δ) = A + B Δ (I − D Δ)⁻¹ C of a stability LFT whose Δ is one repeated real scalar per
+/// block (`sizes` its rows), δ one value per block.
+pub(crate) fn closed_state_matrix(sys: &crate::StateSpace, sizes: &[usize], d: &[f64]) -> Result<Mat<f64>, String> {
+    let nw: usize = sizes.iter().sum();
+    let mut dm = Mat::<f64>::zeros(nw, nw);
+    let mut at = 0;
+    for (p, &n) in sizes.iter().enumerate() {
+        for _ in 0..n {
+            dm[(at, at)] = d[p];
+            at += 1;
+        }
+    }
+    let lhs = Mat::<f64>::identity(nw, nw) - &sys.d * &dm;
+    let x = lhs.partial_piv_lu().solve(&sys.c);
+    if !x.norm_l2().is_finite() {
+        return Err("I − DΔ is singular: the loop is not well posed".into());
+    }
+    Ok(&sys.a + &sys.b * &dm * &x)
+}
+
 /// The µ lower bound of a stability LFT M(s) = C (sI − A)⁻¹ B + D whose Δ is made of repeated
 /// real scalars only (one parameter per block): the smallest crossing of
 /// A(δ) = A + B Δ(δ) (I − D Δ(δ))⁻¹ C, checked as a destabilising perturbation of M at the
@@ -299,15 +319,7 @@ pub fn lower_bound_of_system(
         }
         m
     };
-    let a_of = |d: &[f64]| -> Result<Mat<f64>, String> {
-        let dm = delta_of(d);
-        let lhs = Mat::<f64>::identity(nw, nw) - &sys.d * &dm;
-        let x = lhs.partial_piv_lu().solve(&sys.c);
-        if !x.norm_l2().is_finite() {
-            return Err("I − DΔ is singular: the loop is not well posed".into());
-        }
-        Ok(&sys.a + &sys.b * &dm * &x)
-    };
+    let a_of = |d: &[f64]| closed_state_matrix(sys, &sizes, d);
     let search = smallest_destabilising(&a_of, sizes.len(), settings)?;
     let Some(found) = search.crossing.clone() else { return Ok(None) };
     let m = crate::freq::FrequencyEvaluator::new(sys)
