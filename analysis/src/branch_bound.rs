@@ -153,6 +153,31 @@ impl ParamBox {
         self.centre.iter().zip(&self.radius).all(|(c, r)| c.abs() + r <= k)
     }
 
+    /// The part of the box inside the cube [−k, k]^q (its distance is unchanged), or None when
+    /// nothing of it is inside; the flag says whether anything was cut off.
+    fn clipped(&self, k: f64) -> Option<(ParamBox, bool)> {
+        let (mut centre, mut radius, mut cut) = (self.centre.clone(), self.radius.clone(), false);
+        for (c, r) in centre.iter_mut().zip(radius.iter_mut()) {
+            let (lo, hi) = ((*c - *r).max(-k), (*c + *r).min(k));
+            if lo >= hi {
+                return None;
+            }
+            if lo > *c - *r || hi < *c + *r {
+                cut = true;
+                (*c, *r) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            }
+        }
+        Some((ParamBox::new(centre, radius), cut))
+    }
+
+    /// The 2^q corners.
+    fn vertices(&self) -> impl Iterator<Item = Vec<f64>> + '_ {
+        let q = self.centre.len();
+        (0..1usize << q).map(move |k| {
+            (0..q).map(|i| self.centre[i] + if k >> i & 1 == 1 { self.radius[i] } else { -self.radius[i] }).collect()
+        })
+    }
+
     fn halves(&self) -> [ParamBox; 2] {
         let (i, _) = self.radius.iter().enumerate().fold((0, 0.0), |m, (i, &r)| if r > m.1 { (i, r) } else { m });
         let mut radius = self.radius.clone();
@@ -332,9 +357,13 @@ fn examine(
     settings: &BranchBoundSettings,
 ) -> Result<Outcome, BranchBoundError> {
     let fail = |message: String| BranchBoundError::Box { centre: b.centre.clone(), radius: b.radius.clone(), message };
-    if abscissa(sys, sizes, &b.centre).map_err(fail)?.re >= 0.0 {
-        let (hit, omega_rad_s) = crossing_on_ray(sys, sizes, &b.centre).map_err(fail)?;
-        return Ok(Outcome::Unstable { hit, omega_rad_s });
+    // The centre, then the corners (2^q eigenvalue problems, far cheaper than a certificate
+    // that must fail): an unstable one gives the crossing on its ray.
+    for point in std::iter::once(b.centre.clone()).chain(b.vertices()) {
+        if abscissa(sys, sizes, &point).map_err(fail)?.re >= 0.0 {
+            let (hit, omega_rad_s) = crossing_on_ray(sys, sizes, &point).map_err(fail)?;
+            return Ok(Outcome::Unstable { hit, omega_rad_s });
+        }
     }
     let boxed = box_system(sys, sizes, &b.centre, &b.radius).map_err(fail)?;
     match certify_box(&boxed, blocks, settings.max_pieces, settings.full_dg) {
@@ -372,6 +401,8 @@ pub fn branch_and_bound(
     let mut heap = BinaryHeap::new();
     heap.push(ParamBox::new(vec![0.0; q], vec![upper; q]));
     let (mut examined, mut certified) = (0, 0);
+    // The largest cube that every box cut so far still covers (boxes are cut to it).
+    let mut covered = f64::INFINITY;
     // The nearest boxes are examined a batch at a time, one per core (they are independent;
     // the bounds hold whatever the order).
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(settings.max_boxes);
@@ -387,7 +418,14 @@ pub fn branch_and_bound(
         while batch.len() < threads && examined < settings.max_boxes {
             match heap.peek() {
                 Some(b) if upper > settings.target_ratio * b.distance => {
-                    let b = heap.pop().expect("peeked");
+                    // Only the cube of radius U / target matters for convergence: the part of
+                    // a box beyond it is cut off (a box straddling it could never be certified
+                    // when the instability at U lies just outside it).
+                    let reach = upper / settings.target_ratio;
+                    let Some((b, cut)) = heap.pop().expect("peeked").clipped(reach) else { continue };
+                    if cut {
+                        covered = covered.min(reach);
+                    }
                     if b.inside(settings.known_stable) {
                         certified += 1;
                         continue;
@@ -425,8 +463,9 @@ pub fn branch_and_bound(
             }
         }
     };
-    // The lower bound: the nearest open box (U when none is left below it).
-    let lower = heap.peek().map_or(upper, |b| b.distance.min(upper));
+    // The lower bound: the nearest open box (U when none is left below it), and no further
+    // than the cube the boxes were cut to.
+    let lower = heap.peek().map_or(upper, |b| b.distance.min(upper)).min(covered);
     Ok(BranchBound {
         k_max_lower: lower,
         k_max_upper: upper,
@@ -547,11 +586,13 @@ mod tests {
         assert_eq!(bb.status, BranchBoundStatus::Converged);
         assert!(bb.k_max_lower <= 2.0 && bb.k_max_lower >= 2.0 / 1.05, "{bb:?}");
         assert_eq!(bb.k_max_upper, 2.0);
-        // with the cube [−1.9, 1.9]² known stable, the same bounds in fewer boxes
-        let known = BranchBoundSettings { known_stable: 1.9, ..BranchBoundSettings::default() };
-        let seeded = branch_and_bound(&sys, &blocks, 2.0, &known).unwrap();
-        println!("{seeded:?}");
-        assert!(seeded.k_max_lower >= 2.0 / 1.05 && seeded.boxes_examined < bb.boxes_examined, "{seeded:?}");
+        // a 0.5 % gap: with the boxes cut to the cube [−U/1.005, U/1.005]² the one cube is
+        // certified at once (scalar blocks: the D-G scalings are the whole set)
+        let fine = BranchBoundSettings { target_ratio: 1.005, ..BranchBoundSettings::default() };
+        let bb = branch_and_bound(&sys, &blocks, 2.0, &fine).unwrap();
+        println!("{bb:?}");
+        assert_eq!(bb.status, BranchBoundStatus::Converged);
+        assert!(bb.k_max_lower <= 2.0 && bb.k_max_lower >= 2.0 / 1.005, "{bb:?}");
         // a too-optimistic upper bound is corrected by the search itself, to the exact value
         let bb = branch_and_bound(&sys, &blocks, 3.0, &BranchBoundSettings::default()).unwrap();
         println!("{bb:?}");
@@ -568,7 +609,7 @@ mod tests {
     #[test]
     fn random_models_are_bracketed_around_a_brute_force_sweep() {
         let mut rng = Rng(7);
-        let (mut compared, mut converged) = (0, 0);
+        let (mut compared, mut converged, mut seeded_cases) = (0, 0, 0);
         for case in 0..4 {
             let model = random_three_parameter_model(&mut rng);
             let Some((_, sys, blocks)) = three_block_system(&model) else { continue };
@@ -587,12 +628,23 @@ mod tests {
             if bb.status == BranchBoundStatus::Converged {
                 assert!(bb.k_max_upper <= 1.05 * bb.k_max_lower, "case {case}: {bb:?}");
                 converged += 1;
+                if bb.boxes_examined > 10 {
+                    // the cube of 90 % of the lower bound known stable: the same bounds in
+                    // fewer boxes
+                    let cube = 0.9 * bb.k_max_lower;
+                    let with_cube = BranchBoundSettings { known_stable: cube, ..settings.clone() };
+                    let seeded = branch_and_bound(&sys, &blocks, 1.0 / known.mu_lower, &with_cube).unwrap();
+                    println!("  seeded with [−{cube:.4}, {cube:.4}]³: {seeded:?}");
+                    assert!(seeded.k_max_lower >= bb.k_max_lower * (1.0 - 1e-12), "case {case}: {seeded:?}");
+                    assert!(seeded.boxes_examined < bb.boxes_examined, "case {case}: {seeded:?}");
+                    seeded_cases += 1;
+                }
             }
             compared += 1;
         }
-        // (with the 600-box budget of the test, cases 1 and 3 converge; 0 and 2 need 1,146 and
-        // 5,173 boxes)
-        assert!(compared == 4 && converged >= 2, "{compared} cases compared, {converged} converged");
+        // (with the 600-box budget of the test, cases 0, 1 and 3 converge, in 163, 1 and 1
+        // boxes; case 2 does not)
+        assert!(compared == 4 && converged >= 3 && seeded_cases >= 1, "{compared} compared, {converged} converged");
     }
 
     #[test]
