@@ -554,4 +554,49 @@ mod tests {
             assert!(near.re.abs() < 0.01 && (near.im.abs() - w).abs() < 0.05, "true plant at δ*: {near:?}");
         }
     }
+
+    /// Issue 5's cross-check on a launcher case: the rigid closed loop of the final table at
+    /// (55 s, 20 deg/s), three parameters (p0, t, cna), its LFT at the rank tolerance 1e-6 (where
+    /// the LFT and the fitted model agree: docs/mu.md). The branch and bound's bounds bracket a
+    /// brute-force sweep of the whole box [−1.5, 1.5]³ (interior included, 31 points per axis) of
+    /// the same LFT, and are within 5 % of each other.
+    #[test]
+    fn launcher_k_max_is_bracketed_within_five_percent_around_a_brute_force_sweep() {
+        use analysis::branch_bound::{branch_and_bound, BranchBoundSettings, BranchBoundStatus};
+        use analysis::crossing::lower_bound_of_system;
+        let v = Vehicle::embedded().unwrap();
+        let tr = Trajectory::integrate(&v).unwrap();
+        let gains = final_gains();
+        let rm = RobustModel::build(&v, &tr, &gains, Kind::Rigid, 55.0, 20.0, &Uncertainty::default()).unwrap();
+        let lft = rm.lft(1e-6).unwrap();
+        let sys = lft.stability_system().unwrap();
+        let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+        let (known, search) =
+            lower_bound_of_system(&sys, &blocks, &CrossingSettings::default()).unwrap().expect("a crossing");
+        let bb = branch_and_bound(&sys, &blocks, 1.0 / known.mu_lower, &BranchBoundSettings::default()).unwrap();
+        let (k_box, per_axis) = (1.5, 31);
+        let step = 2.0 * k_box / (per_axis - 1) as f64;
+        let (brute, at) = brute_force_k_max_lft(&lft, k_box, per_axis).expect("the sweep finds instability");
+        println!(
+            "Δ {:?}: k_max in [{:.4}, {:.4}], {} boxes, {:?}; sweep {brute:.4} at {at:?}",
+            lft.mussv_blocks(),
+            bb.k_max_lower,
+            bb.k_max_upper,
+            bb.boxes_examined,
+            bb.status
+        );
+        assert_eq!(bb.status, BranchBoundStatus::Converged, "{bb:?}");
+        assert!(bb.k_max_upper <= 1.05 * bb.k_max_lower, "gap above 5 %: {bb:?}");
+        assert!(bb.k_max_lower <= brute, "lower bound {} above the sweep's unstable point {brute}", bb.k_max_lower);
+        assert!(bb.k_max_upper >= brute - step, "upper bound {} below the sweep {brute} − {step}", bb.k_max_upper);
+        // the destabilising point is one: the LFT closed there has a pole on the axis
+        let per_block = bb.worst_delta.clone().unwrap_or_else(|| search.crossing.expect("the crossing").delta);
+        let mut worst = vec![0.0; lft.parameters.len()];
+        for (&(parameter, _), d) in lft.blocks.iter().zip(per_block) {
+            worst[parameter] = d;
+        }
+        let a = lft.close(&worst).unwrap();
+        let nearest = a.eigenvalues().unwrap().iter().map(|z| z.re.abs()).fold(f64::INFINITY, f64::min);
+        assert!(nearest < 1e-6, "closed at the worst case, nearest pole {nearest:e} from the axis");
+    }
 }
