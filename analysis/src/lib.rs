@@ -11,6 +11,7 @@ pub mod freq;
 pub mod interconnect;
 pub mod interval;
 pub mod interval_dg;
+pub mod lft_reduce;
 pub mod lqr;
 pub mod margins;
 pub mod mu;

@@ -36,6 +36,9 @@ use crate::rmc::{analysed_plant, gain_matrix};
 /// from 155 to 28 (rigid) and from 433 to 78 (flexible) rows.
 pub const DEFAULT_RANK_TOL: f64 = 1e-4;
 
+/// Relative singular-value tolerance of the exact reduction of the LFT ([`Lft::reduced`]).
+pub const LFT_REDUCTION_TOL: f64 = 1e-12;
+
 /// Sizes of the uncertain parameters; `None` leaves one out.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Uncertainty {
@@ -258,9 +261,11 @@ impl RobustModel {
     }
 
     /// The LFT of the fitted model, each term truncated to the singular values above
-    /// `rank_tol`·‖A₀‖ (see [`ParametricModel::to_lft`]).
+    /// `rank_tol`·‖A₀‖ (see [`ParametricModel::to_lft`]), then each block of Δ cut to its
+    /// reachable and observable part ([`Lft::reduced`], exact to rounding): the terms share
+    /// the rows of the dynamics they move, and the term-by-term LFT repeats them.
     pub fn lft(&self, rank_tol: f64) -> Result<Lft, RobustError> {
-        Ok(self.model.to_lft(rank_tol)?)
+        Ok(self.model.to_lft(rank_tol)?.reduced(LFT_REDUCTION_TOL)?)
     }
 }
 
