@@ -21,9 +21,12 @@
 //! imaginary axis and only G sees that the parameter is real).
 //!
 //! The search: boxes of [−U, U]^q (U the best destabilising ‖δ‖∞ known, an upper bound of
-//! k_max) are examined nearest the origin first in the ∞-norm. One that cannot be certified
-//! is halved along its widest side; one whose centre is unstable also gives a crossing on the
-//! ray from the origin, which lowers U when it is nearer. When the nearest box left open is
+//! k_max) are examined nearest the origin first in the ∞-norm, each first cut to the cube of
+//! radius U / target (only that cube must be covered for the target gap, and a box reaching
+//! past it towards the instability at U could never be certified). One that cannot be
+//! certified is halved along its widest side; one whose centre or a corner is unstable (the
+//! corners are checked before the certificate is tried) also gives a crossing on the ray from
+//! the origin, which lowers U when it is nearer. When the nearest box left open is
 //! at distance L, every δ with ‖δ‖∞ < L lies in a certified box: L ≤ k_max ≤ U, whenever the
 //! search stops. It stops when U / L reaches the target ratio or the box budget is spent.
 
