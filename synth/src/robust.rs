@@ -33,7 +33,8 @@ use crate::rmc::{analysed_plant, gain_matrix};
 /// Singular values of each term below this fraction of its parameters' largest are dropped from
 /// the LFT (see `ParametricModel::to_lft`): measured on the final table at (55 s, 20 deg/s), it
 /// costs 3e-6 (rigid) and 2e-6 (flexible) relative error in the closed-loop matrix and shrinks Δ
-/// from 155 to 28 (rigid) and from 433 to 78 (flexible) rows.
+/// from 155 to 28 (rigid) and from 433 to 78 (flexible) rows (23 and 59 after the exact
+/// reduction of [`RobustModel::lft`], 2026-12-22).
 pub const DEFAULT_RANK_TOL: f64 = 1e-4;
 
 /// Relative singular-value tolerance of the exact reduction of the LFT ([`Lft::reduced`]).
