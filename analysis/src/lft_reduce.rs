@@ -98,45 +98,29 @@ fn reachable_restriction(
     }
     let sizes: Vec<usize> = q.iter().map(|b| b.ncols()).collect();
     let nw_new: usize = sizes.iter().sum();
-    // T maps the new Δ coordinates to the old: block-diagonal of the Q_k.
-    let mut t = Mat::<f64>::zeros(nw, nw_new);
-    let mut at = 0;
-    for (rk, qk) in ranges.iter().zip(&q) {
-        for i in 0..rk.len() {
-            for j in 0..qk.ncols() {
-                t[(rk.start + i, at + j)] = qk[(i, j)];
-            }
-        }
-        at += qk.ncols();
-    }
-    // new rows: ẋ, Tᵀ z, y; new columns: x, T w', u
+    // M' = L M R with R = diag(I_n, T, I_m) and L = diag(I_n, Tᵀ, I_p), T the block-diagonal of
+    // the Q_k (new Δ coordinates to old): rows Tᵀ z, columns T w'.
     let (p_out, m_in) = (rows - n - nw, cols - n - nw);
-    let z_rows = Mat::from_fn(nw, cols, |i, j| m[(n + i, j)]);
-    let tz = t.transpose() * &z_rows;
-    let mut rows_new = Mat::<f64>::zeros(n + nw_new + p_out, cols);
-    for j in 0..cols {
+    let embed = |rest: usize| {
+        let mut e = Mat::<f64>::zeros(n + nw + rest, n + nw_new + rest);
         for i in 0..n {
-            rows_new[(i, j)] = m[(i, j)];
+            e[(i, i)] = 1.0;
         }
-        for i in 0..nw_new {
-            rows_new[(n + i, j)] = tz[(i, j)];
+        let mut at = 0;
+        for (rk, qk) in ranges.iter().zip(&q) {
+            for a in 0..rk.len() {
+                for b in 0..qk.ncols() {
+                    e[(n + rk.start + a, n + at + b)] = qk[(a, b)];
+                }
+            }
+            at += qk.ncols();
         }
-        for i in 0..p_out {
-            rows_new[(n + nw_new + i, j)] = m[(n + nw + i, j)];
+        for i in 0..rest {
+            e[(n + nw + i, n + nw_new + i)] = 1.0;
         }
-    }
-    let w_cols = Mat::from_fn(rows_new.nrows(), nw, |i, j| rows_new[(i, n + j)]);
-    let wt = &w_cols * &t;
-    let out = Mat::from_fn(rows_new.nrows(), n + nw_new + m_in, |i, j| {
-        if j < n {
-            rows_new[(i, j)]
-        } else if j < n + nw_new {
-            wt[(i, j - n)]
-        } else {
-            rows_new[(i, j - nw_new + nw)]
-        }
-    });
-    Ok((out, sizes))
+        e
+    };
+    Ok((embed(p_out).transpose() * m * embed(m_in), sizes))
 }
 
 impl Lft {
