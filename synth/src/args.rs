@@ -402,7 +402,7 @@ pub struct ValidateArgs {
     /// positive relieves the load; docs/validation.md).
     #[arg(long, value_name = "RAD_PER_M_S", default_value_t = 0.0, allow_negative_numbers = true)]
     pub drift_gain: f64,
-    /// Rigid segments of the flexible launcher.
+    /// Rigid segments of the flexible launcher: 1 (rigid) or 4 to 400.
     #[arg(long, value_name = "N", default_value_t = 20)]
     pub segments: usize,
     /// Monte Carlo: N dispersed runs with IMU noise, on all cores; montecarlo.json and the statistics

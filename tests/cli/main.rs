@@ -1203,7 +1203,8 @@ fn validate_drift_loop_trades_angular_error_for_trajectory_error() {
 }
 
 /// A scenario file with a misspelt key, or an impossible value, exits 2
-/// naming file, key and value, before any simulation, and writes nothing.
+/// naming file, key and value, before any simulation, and writes nothing; so do an
+/// integration step out of range and a segment count outside 1 and 4 to 400.
 #[test]
 fn validate_bad_scenario_exits_2_and_writes_nothing() {
     let dir = tmp("validate-bad");
@@ -1264,6 +1265,28 @@ fn validate_bad_scenario_exits_2_and_writes_nothing() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         let e = stderr(&o);
         assert!(e.contains(needle) && e.contains("hint:"), "{e}");
+        assert!(!out.exists());
+    }
+    // a chain too short to carry three bending modes per plane
+    for segments in ["2", "3", "0", "401"] {
+        let table = final_table();
+        let o = synth(&[
+            "validate",
+            "--gains",
+            table.to_str().unwrap(),
+            "--scenario",
+            "0",
+            "--segments",
+            segments,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains(&format!("--segments {segments}: must be 1 (rigid) or 4 to 400")) && e.contains("hint:"),
+            "{e}"
+        );
         assert!(!out.exists());
     }
 }

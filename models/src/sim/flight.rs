@@ -354,7 +354,15 @@ impl<'v> Flight<'v> {
             self.launcher.update_mass(self.vehicle, tm)?;
         }
         if t - self.last_calibration_s >= self.calibration_interval_s {
-            self.launcher.calibrate(self.vehicle, tm)?;
+            let worst = self.launcher.calibrate(self.vehicle, tm)?;
+            if worst > super::modes::CALIBRATION_LIMIT {
+                return Err(SimError::Calibration {
+                    segments: self.launcher.config.segments,
+                    t_s: tm,
+                    worst_percent: 100.0 * worst,
+                    limit_percent: 100.0 * super::modes::CALIBRATION_LIMIT,
+                });
+            }
             self.last_calibration_s = t;
             self.spectral_radius = None;
         }

@@ -253,8 +253,15 @@ impl Launcher {
     /// here. Returns the largest remaining relative error. A chain of fewer
     /// than 4 segments (the rigid launcher) is left as it is.
     pub fn calibrate(&mut self, vehicle: &Vehicle, t_s: f64) -> Result<f64, SimError> {
-        if self.config.segments < 4 {
-            return Ok(0.0);
+        match self.config.segments {
+            1 => return Ok(0.0),
+            n @ 2..=3 => {
+                return Err(SimError::Config(format!(
+                    "a {n}-segment chain has {} bending mode(s) per plane, the calibration matches three: use 1 segment (rigid) or at least 4",
+                    n - 1
+                )))
+            }
+            _ => {}
         }
         let twin_config = LauncherConfig { nozzle: NozzleMount::Locked, ..self.config };
         let mut twin = Launcher::build(vehicle, t_s, twin_config, Vector3::zeros())?;

@@ -20,6 +20,10 @@ pub use segments::RotaryInertia;
 pub enum SimError {
     #[error("simulator configuration: {0}")]
     Config(String),
+    #[error(
+        "stiffness calibration at {t_s} s: the {segments}-segment chain matches the beam's first three bending frequencies only to {worst_percent:.2} % (at most {limit_percent} %)"
+    )]
+    Calibration { segments: usize, t_s: f64, worst_percent: f64, limit_percent: f64 },
     #[error(transparent)]
     Model(#[from] crate::error::ModelError),
     #[error(transparent)]

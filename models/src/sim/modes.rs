@@ -46,33 +46,75 @@ fn linearised_chain(launcher: &Launcher) -> Result<LinearisedChain, SimError> {
 pub fn chain_frequencies_rad_s(launcher: &Launcher) -> Result<Vec<f64>, SimError> {
     let LinearisedChain { h, k, .. } = linearised_chain(launcher)?;
     let chol = h.cholesky().ok_or_else(|| SimError::Config("joint-space inertia is not positive definite".into()))?;
-    let l = chol.l();
-    let a = l.solve_lower_triangular(&k).expect("non-singular L");
-    let b = l.solve_lower_triangular(&a.transpose()).expect("non-singular L");
-    let sym = 0.5 * (&b + b.transpose());
+    let sym = mass_normalised(&chol.l(), &k);
     let mut w: Vec<f64> = sym.symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt()).collect();
     w.sort_by(f64::total_cmp);
     Ok(w)
 }
 
-/// The largest |λ| (rad/s) of the linearised chain with its joint damping, the first-order
-/// system [[0, I], [−H⁻¹K, −H⁻¹C]] at the undeformed configuration: what bounds an explicit
-/// integrator's step. It exceeds the highest undamped frequency where a joint's damping makes
-/// a local mode overdamped (one real root beyond ω).
+/// `L⁻¹ X L⁻ᵀ` for the Cholesky factor `L` of `H` (symmetrised): the chain's stiffness or
+/// damping in mass-normalised coordinates.
+fn mass_normalised(l: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
+    let a = l.solve_lower_triangular(x).expect("non-singular L");
+    let b = l.solve_lower_triangular(&a.transpose()).expect("non-singular L");
+    0.5 * (&b + b.transpose())
+}
+
+/// The largest |λ| (rad/s) of the linearised chain with its joint damping, H q̈ + C q̇ + K q = 0
+/// at the undeformed configuration: what bounds an explicit integrator's step. It exceeds the
+/// highest undamped frequency where a joint's damping makes a local mode overdamped (one real
+/// root beyond ω).
+///
+/// Computed in the undamped modes of the elastic joints: with K̃ = L⁻¹KL⁻ᵀ = Φ Ω² Φᵀ (H = LLᵀ)
+/// and C̃ = L⁻¹CL⁻ᵀ, the free joint's six rigid-body directions are the common null space of
+/// K̃ and C̃ (every spring joint has both a stiffness and a damping) and carry λ = 0 only, so
+/// the spectrum that matters is that of [[0, Ω], [−Ω, −Φᵀ C̃ Φ]] on the elastic modes (similar to
+/// [[0, I], [−Ω², −Φᵀ C̃ Φ]] by diag(Ω, I)). The first-order matrix of all the joints instead
+/// holds a defective zero eigenvalue of multiplicity twelve and entries from 1 to 10¹³, on
+/// which the QR iterations of nalgebra (uncapped: `synth validate --segments 10` hung) and of
+/// faer (`NoConvergence` at 1 s) both failed (2026-12-22).
 pub fn chain_spectral_radius_rad_s(launcher: &Launcher) -> Result<f64, SimError> {
     let LinearisedChain { h, k, c } = linearised_chain(launcher)?;
-    let n = h.nrows();
     let chol = h.cholesky().ok_or_else(|| SimError::Config("joint-space inertia is not positive definite".into()))?;
-    let (hk, hc) = (chol.solve(&k), chol.solve(&c));
-    let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
-    for i in 0..n {
-        a[(i, n + i)] = 1.0;
-        for j in 0..n {
-            a[(n + i, j)] = -hk[(i, j)];
-            a[(n + i, n + j)] = -hc[(i, j)];
-        }
+    let l = chol.l();
+    let (kt, ct) = (mass_normalised(&l, &k), mass_normalised(&l, &c));
+    let n = kt.nrows();
+    let eig = kt.symmetric_eigen();
+    let top = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+    // The rigid-body directions: K̃'s null space, to round-off of the largest ω².
+    let elastic: Vec<usize> = (0..eig.eigenvalues.len()).filter(|&i| eig.eigenvalues[i] > 1e-10 * top).collect();
+    let m = elastic.len();
+    if m == 0 {
+        return Ok(0.0);
     }
-    Ok(a.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max))
+    let phi = DMatrix::from_fn(n, m, |r, c| eig.eigenvectors[(r, elastic[c])]);
+    let c_modal = phi.transpose() * &ct * &phi;
+    let omega: Vec<f64> = elastic.iter().map(|&i| eig.eigenvalues[i].sqrt()).collect();
+    let a = faer::Mat::<f64>::from_fn(2 * m, 2 * m, |i, j| match (i < m, j < m) {
+        (true, true) => 0.0,
+        (true, false) => {
+            if j - m == i {
+                omega[i]
+            } else {
+                0.0
+            }
+        }
+        (false, true) => {
+            if i - m == j {
+                -omega[j]
+            } else {
+                0.0
+            }
+        }
+        (false, false) => -c_modal[(i - m, j - m)],
+    });
+    let eigenvalues = a.eigenvalues().map_err(|e| {
+        SimError::Config(format!(
+            "spectral radius of the linearised {}-body chain ({m} elastic modes): the eigenvalue iteration failed ({e:?})",
+            launcher.model.nbodies()
+        ))
+    })?;
+    Ok(eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max))
 }
 
 /// The first `count` bending frequencies (rad/s): the chain's eigenvalues
@@ -82,6 +124,10 @@ pub fn bending_frequencies_rad_s(launcher: &Launcher, count: usize) -> Result<Ve
     let rigid = if launcher.model.has_free_joint() { 6 } else { 0 };
     Ok(all.iter().skip(rigid).step_by(2).take(count).copied().collect())
 }
+
+/// The largest relative error of the first three bending frequencies that a calibration may
+/// leave (the simulator issue's 2 %): a flight whose chain cannot be calibrated closer fails.
+pub const CALIBRATION_LIMIT: f64 = 0.02;
 
 /// Legendre profile of the stiffness calibration at normalised station ξ ∈ [−1, 1].
 fn profile(c: &[f64; 3], xi: f64) -> f64 {
@@ -112,8 +158,11 @@ pub fn apply_stiffness_profile(launcher: &mut Launcher, c: &[f64; 3]) -> Result<
 /// Calibrate the stiffness profile so that the first three bending
 /// frequencies of `launcher` (its nozzle locked: the beam's configuration)
 /// equal `targets_rad_s`: Newton on ln(ω_sim/ω_target) with a
-/// forward-difference Jacobian. Returns the coefficients and the largest
-/// remaining relative error.
+/// forward-difference Jacobian, each step halved until the residual falls
+/// (a full step from a coarse chain's start overshoots to profiles whose
+/// frequencies are not finite: 10 segments at 1 s, found 2026-12-22).
+/// Returns the coefficients and the largest remaining relative error; the
+/// caller decides whether that is close enough ([`CALIBRATION_LIMIT`]).
 pub fn calibrate_stiffness(launcher: &mut Launcher, targets_rad_s: &[f64]) -> Result<([f64; 3], f64), SimError> {
     if targets_rad_s.len() < 3 {
         return Err(SimError::Config("stiffness calibration needs three target modes".into()));
@@ -121,11 +170,24 @@ pub fn calibrate_stiffness(launcher: &mut Launcher, targets_rad_s: &[f64]) -> Re
     let residual = |l: &mut Launcher, c: &[f64; 3]| -> Result<[f64; 3], SimError> {
         apply_stiffness_profile(l, c)?;
         let w = bending_frequencies_rad_s(l, 3)?;
-        Ok(std::array::from_fn(|k| (w[k] / targets_rad_s[k]).ln()))
+        Ok(std::array::from_fn(|k| (w.get(k).copied().unwrap_or(f64::NAN) / targets_rad_s[k]).ln()))
+    };
+    let norm = |f: &[f64; 3]| {
+        let n = f.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n.is_finite() {
+            n
+        } else {
+            f64::INFINITY
+        }
     };
     let mut c = launcher.stiffness_profile;
     let mut f = residual(launcher, &c)?;
-    for _ in 0..12 {
+    if !norm(&f).is_finite() {
+        return Err(SimError::Config(format!(
+            "stiffness calibration: the start profile {c:?} gives frequencies that are not finite"
+        )));
+    }
+    'newton: for _ in 0..20 {
         if f.iter().all(|x| x.abs() < 1e-5) {
             break;
         }
@@ -143,11 +205,58 @@ pub fn calibrate_stiffness(launcher: &mut Launcher, targets_rad_s: &[f64]) -> Re
             .lu()
             .solve(&nalgebra::Vector3::from(f))
             .ok_or_else(|| SimError::Config("stiffness calibration: singular Jacobian".into()))?;
-        for j in 0..3 {
-            c[j] -= step[j];
+        let mut scale = 1.0;
+        loop {
+            let trial: [f64; 3] = std::array::from_fn(|j| c[j] - scale * step[j]);
+            let f_trial = residual(launcher, &trial)?;
+            if norm(&f_trial) < norm(&f) {
+                (c, f) = (trial, f_trial);
+                break;
+            }
+            scale *= 0.5;
+            if scale < 1e-4 {
+                break 'newton;
+            }
         }
-        f = residual(launcher, &c)?;
     }
+    // leave the launcher at the best profile found (the last trial may be another)
+    apply_stiffness_profile(launcher, &c)?;
     let worst = f.iter().map(|x| x.exp_m1().abs()).fold(0.0, f64::max);
     Ok((c, worst))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::launcher::LauncherConfig;
+    use crate::vehicle::Vehicle;
+    use nalgebra::Vector3;
+
+    /// The modal route against the first-order matrix [[0, I], [−H⁻¹K, −H⁻¹C]] of all the joints,
+    /// on chains where faer's QR converges on that matrix: the same spectral radius to 1e-8.
+    #[test]
+    fn sim_spectral_radius_in_elastic_modes_matches_the_full_first_order_matrix() {
+        let v = Vehicle::embedded().unwrap();
+        for (segments, t) in [(12, 50.0), (20, 50.0), (20, 99.0)] {
+            let mut l =
+                Launcher::build(&v, 1.0, LauncherConfig { segments, ..LauncherConfig::default() }, Vector3::zeros())
+                    .unwrap();
+            l.update_mass(&v, t).unwrap();
+            l.calibrate(&v, t).unwrap();
+            let rho = chain_spectral_radius_rad_s(&l).unwrap();
+            let LinearisedChain { h, k, c } = linearised_chain(&l).unwrap();
+            let n = h.nrows();
+            let chol = h.cholesky().unwrap();
+            let (hk, hc) = (chol.solve(&k), chol.solve(&c));
+            let a = faer::Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+                (true, true) => 0.0,
+                (true, false) => f64::from(j - n == i),
+                (false, true) => -hk[(i - n, j)],
+                (false, false) => -hc[(i - n, j - n)],
+            });
+            let full = a.eigenvalues().unwrap().iter().map(|z| z.norm()).fold(0.0, f64::max);
+            println!("{segments} segments at {t} s: modal {rho:.3} rad/s, full {full:.3} rad/s");
+            assert!((rho - full).abs() <= 1e-8 * full, "{segments} segments at {t} s: {rho} against {full}");
+        }
+    }
 }

@@ -19,7 +19,9 @@ fn config(segments: usize, rotary: RotaryInertia) -> LauncherConfig {
 /// inertia, as the beam), 40 segments, no calibration: within 0.3 %.
 /// (2) The flight configuration (20 segments, section rotary inertia
 /// `ixx/2` per segment): calibrated 5 s earlier (T = 0, 50, 90: the flight
-/// recalibrates every 5 s), masses then burnt to T: within 2 %.
+/// recalibrates every 5 s), masses then burnt to T: within 2 %; and the
+/// same with 12 segments (measured within 0.4 %; 6 segments miss mode 3 at
+/// 95 s by 2.2 %).
 #[test]
 fn sim_bending_frequencies_match_the_beam_within_2_percent() {
     let v = Vehicle::embedded().unwrap();
@@ -33,6 +35,16 @@ fn sim_bending_frequencies_match_the_beam_within_2_percent() {
         assert!(err.iter().all(|e| e.abs() < 0.003), "{err:?}");
         // the flight configuration, uncalibrated and calibrated at T − 5 s
         let mut l = Launcher::build(&v, t - 5.0, config(20, RotaryInertia::FromRollInertia), g).unwrap();
+        {
+            // the coarser chain that Monte Carlo campaigns may fly (`--segments 12`)
+            let mut l12 = Launcher::build(&v, t - 5.0, config(12, RotaryInertia::FromRollInertia), g).unwrap();
+            let fit = l12.calibrate(&v, t - 5.0).unwrap();
+            l12.update_mass(&v, t).unwrap();
+            let cal = bending_frequencies_rad_s(&l12, 3).unwrap();
+            let cal_err: Vec<f64> = cal.iter().zip(&beam).map(|(s, b)| (s - b) / b).collect();
+            println!("flight 12 T={t}: calibrated at T-5 (fit {fit:.1e}) rel {cal_err:.4?}");
+            assert!(fit < 1e-4 && cal_err.iter().all(|e| e.abs() < 0.02), "12 segments, T = {t}: {fit}, {cal_err:?}");
+        }
         l.update_mass(&v, t).unwrap();
         let raw = bending_frequencies_rad_s(&l, 3).unwrap();
         let raw_err: Vec<f64> = raw.iter().zip(&beam).map(|(s, b)| (s - b) / b).collect();
@@ -97,11 +109,11 @@ fn sim_mass_update_blend_equals_a_fresh_cut_of_the_beam() {
 /// Run the simulator at frozen mass from the nominal state at `t0`, with a
 /// constant command, for `duration_s`; samples (t, θ, q) of the IMU every
 /// 10 ms.
-fn run_frozen(v: &Vehicle, t0: f64, command_rad: [f64; 2], duration_s: f64) -> Vec<[f64; 3]> {
+fn run_frozen(v: &Vehicle, t0: f64, command_rad: [f64; 2], duration_s: f64, segments: usize) -> Vec<[f64; 3]> {
     use crate::multibody::Rk4;
     use crate::trajectory::Trajectory;
     let tr = Trajectory::integrate(v).unwrap();
-    let l = Launcher::build(v, t0, LauncherConfig::default(), Vector3::zeros()).unwrap();
+    let l = Launcher::build(v, t0, LauncherConfig { segments, ..LauncherConfig::default() }, Vector3::zeros()).unwrap();
     let mut f = super::flight::Flight::new(v, l, super::environment::Environment::default());
     f.frozen_time_s = Some(t0);
     f.command_rad = command_rad;
@@ -138,6 +150,9 @@ fn run_frozen(v: &Vehicle, t0: f64, command_rad: [f64; 2], duration_s: f64) -> V
 /// normal force is proportional to the local lateral air velocity, so it stays close to the
 /// linear model at those incidences). At T = 15 s (V ≈ 150 m/s, 13 m/s² of acceleration: q̄ +50 % in 3 s) the
 /// gap grows with the window: θ 1.5 / 2.3 / 7.8 %, q 9.7 / 8.5 / 16 % over 1 / 2 / 3 s.
+/// The 12-segment chain at 50 s meets the same 5 % (θ 4.0 and 2.9 %, q 4.5 and 1.8 % over 2 and
+/// 3 s; measured 2026-12-22, when 10 segments gave 2.8, 0.9, 3.1, 3.0 % and 6 segments missed
+/// with q 5.4 % over 3 s).
 #[test]
 fn sim_nozzle_step_matches_flexible_lila3d() {
     use crate::lila3d::{lila3d, Kind};
@@ -145,9 +160,9 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
     let v = Vehicle::embedded().unwrap();
     let tr = Trajectory::integrate(&v).unwrap();
     let step = 0.1_f64.to_radians();
-    for t0 in [50.0, 15.0] {
-        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0);
-        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0);
+    for (t0, segments) in [(50.0, 20), (15.0, 20), (50.0, 12)] {
+        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments);
+        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments);
         let lin = lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss;
         let n = lin.a.nrows();
         let iu = lin.inputs.iter().position(|s| s == "delta_c").unwrap();
@@ -189,7 +204,7 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
                     .map(|((b, s), l)| (s[c] - b[c] - l[c]).abs())
                     .fold(0.0, f64::max);
                 println!(
-                    "T = {t0} s, {name} over {window_s} s: linear peak {peak:e}, max |sim - lin| / peak {:.4}",
+                    "{segments} segments, T = {t0} s, {name} over {window_s} s: linear peak {peak:e}, max |sim - lin| / peak {:.4}",
                     err / peak
                 );
                 err_of.insert((name, window_s as usize), err / peak);
@@ -323,4 +338,49 @@ fn sim_step_is_cut_where_the_chain_outruns_rk4() {
     }
     assert_eq!(cut[0].1, 1, "no extra cost mid-flight: {cut:?}");
     assert!(h * cut[1].0 > 8f64.sqrt() && cut[1].1 >= 2, "{cut:?}");
+}
+
+/// Chains of 4 to 16 segments at 1 s: the stiffness calibration either reaches the beam's first
+/// three frequencies within 2 % or a flight on that chain fails with the calibration's error,
+/// and the spectral radius returns, at the highest undamped frequency or above it (within 1 %: a
+/// lightly damped mode has |λ| = ω at proportional damping; an overdamped one, late in the
+/// burn, exceeds it). Before 2026-12-22 `synth validate --segments 10` hung in nalgebra's Schur
+/// iteration, and the undamped Newton of the calibration left NaN profiles at 10 segments.
+#[test]
+fn sim_coarse_chains_calibrate_or_fail_loudly() {
+    use super::flight::Flight;
+    use super::modes::{chain_frequencies_rad_s, chain_spectral_radius_rad_s, CALIBRATION_LIMIT};
+    use super::SimError;
+    use crate::multibody::Rk4;
+    use crate::trajectory::Trajectory;
+    let v = Vehicle::embedded().unwrap();
+    let tr = Trajectory::integrate(&v).unwrap();
+    let mut failed = Vec::new();
+    for segments in [4, 6, 8, 10, 12, 16] {
+        let config = LauncherConfig { segments, ..LauncherConfig::default() };
+        let mut l = Launcher::build(&v, 1.0, config, Vector3::zeros()).unwrap();
+        let worst = l.calibrate(&v, 1.0).unwrap();
+        let rho = chain_spectral_radius_rad_s(&l).unwrap();
+        let w = *chain_frequencies_rad_s(&l).unwrap().last().unwrap();
+        println!(
+            "{segments} segments: calibrated to {:.3} %, profile {:.3?}, highest frequency {w:.0} rad/s, spectral radius {rho:.0} rad/s",
+            100.0 * worst,
+            l.stiffness_profile
+        );
+        assert!(l.stiffness_profile.iter().all(|c| c.is_finite()), "{segments} segments: {:?}", l.stiffness_profile);
+        assert!(rho.is_finite() && rho >= 0.99 * w, "{segments} segments: ρ {rho}, ω_max {w}");
+        let mut f = Flight::new(&v, Launcher::build(&v, 1.0, config, Vector3::zeros()).unwrap(), Default::default());
+        let mut x = f.initial_state(&tr, 1.0);
+        let mut rk = Rk4::new(x.len());
+        match f.step(&mut rk, 1.0, &mut x, 1e-3) {
+            Ok(()) => assert!(worst <= CALIBRATION_LIMIT, "{segments} segments flew at {worst}"),
+            Err(SimError::Calibration { segments: s, worst_percent, .. }) => {
+                assert!(s == segments && worst > CALIBRATION_LIMIT && (worst_percent - 100.0 * worst).abs() < 1e-9);
+                failed.push(segments);
+            }
+            Err(e) => panic!("{segments} segments: {e}"),
+        }
+    }
+    println!("refused: {failed:?}");
+    assert!(failed.len() <= 1, "{failed:?}");
 }

@@ -80,8 +80,11 @@ fn validate(args: &ValidateArgs, range: (f64, f64)) -> Result<()> {
             args.drift_gain
         )));
     }
-    if !(1..=400).contains(&args.segments) {
-        return Err(usage(format!("--segments {}: must be 1 to 400", args.segments)));
+    if !(args.segments == 1 || (4..=400).contains(&args.segments)) {
+        return Err(usage(format!(
+            "--segments {}: must be 1 (rigid) or 4 to 400 (the chain must carry three bending modes per plane)",
+            args.segments
+        )));
     }
     if args.scenario.is_none()
         && !args.all
