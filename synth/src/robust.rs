@@ -268,6 +268,55 @@ impl RobustModel {
     pub fn lft(&self, rank_tol: f64) -> Result<Lft, RobustError> {
         Ok(self.model.to_lft(rank_tol)?.reduced(LFT_REDUCTION_TOL)?)
     }
+
+    /// The worst case of a margin of `lft` (normalised δ, one per parameter) checked on the
+    /// fitted model. The LFT closed at its destabilising δ has a pole on the axis by
+    /// construction; the fitted polynomial differs from it by the LFT's truncation, and a
+    /// pole can be sensitive enough for the crossing to be the truncation's, not the model's.
+    pub fn check_worst_case(&self, lft: &Lft, delta: &[f64]) -> Result<WorstCaseCheck, RobustError> {
+        let q = self.model.parameters.len();
+        if delta.len() != q || delta.iter().any(|d| !d.is_finite()) {
+            return Err(RobustError::Sample {
+                t_s: self.t_s,
+                p0_deg_s: self.p0_deg_s,
+                delta: delta.to_vec(),
+                message: format!("a worst case needs {q} finite normalised parameters"),
+            });
+        }
+        let abscissa = |a: &Mat<f64>| -> Result<f64, RobustError> {
+            let ev = a.eigenvalues().map_err(|e| RobustError::Sample {
+                t_s: self.t_s,
+                p0_deg_s: self.p0_deg_s,
+                delta: delta.to_vec(),
+                message: format!("eigenvalues of the closed loop at the worst case: {e:?}"),
+            })?;
+            Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
+        };
+        let closed = lft.close(delta)?;
+        let n = lft.n_states;
+        let abscissa_lft_rad_s = abscissa(&Mat::from_fn(n, n, |i, j| closed[(i, j)]))?;
+        let abscissa_fit_rad_s = abscissa(&self.model.eval(delta))?;
+        Ok(WorstCaseCheck {
+            abscissa_lft_rad_s,
+            abscissa_fit_rad_s,
+            confirmed: abscissa_fit_rad_s >= -WORST_CASE_CONFIRM_RAD_S,
+        })
+    }
+}
+
+/// How far from the imaginary axis (rad/s) the fitted model's nearest pole may sit at the LFT's
+/// worst case for the crossing to count as the model's: a pole at −1e-3 rad/s decays by 10 %
+/// over a whole flight (110 s), indistinguishable from one on the axis for the autopilot.
+pub const WORST_CASE_CONFIRM_RAD_S: f64 = 1e-3;
+
+/// [`RobustModel::check_worst_case`]: the largest real part of the closed-loop poles at the
+/// worst case, of the LFT and of the fitted model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WorstCaseCheck {
+    pub abscissa_lft_rad_s: f64,
+    pub abscissa_fit_rad_s: f64,
+    /// The fitted model's pole is within [`WORST_CASE_CONFIRM_RAD_S`] of the axis (or beyond).
+    pub confirmed: bool,
 }
 
 /// k_max by brute force: the smallest ‖δ‖∞ over a grid of `per_axis` points per parameter on
@@ -604,5 +653,30 @@ mod tests {
         let a = lft.close(&worst).unwrap();
         let nearest = a.eigenvalues().unwrap().iter().map(|z| z.re.abs()).fold(f64::INFINITY, f64::min);
         assert!(nearest < 1e-6, "closed at the worst case, nearest pole {nearest:e} from the axis");
+        // and the fitted model has its pole there too
+        let check = rm.check_worst_case(&lft, &worst).unwrap();
+        println!("worst case on the fitted model: {check:?}");
+        assert!(check.confirmed, "{check:?}");
+    }
+
+    /// The flexible LFT at the default rank tolerance puts a crossing where the fitted model has
+    /// none: at the worst case that `synth mu --flex` reported at (55 s, 20 deg/s) (δ = 0.85 on
+    /// every parameter, k_max upper 0.8502, 2026-12-22) the LFT's nearest pole is 4e-6 rad/s from
+    /// the axis, the fitted model's 5.5e-3 rad/s inside, and the LFT at 1e-6 is stable there too
+    /// (6.6e-3 inside). `check_worst_case` says so.
+    #[test]
+    fn flexible_worst_case_of_the_truncated_lft_is_not_the_fitted_models() {
+        let v = Vehicle::embedded().unwrap();
+        let tr = Trajectory::integrate(&v).unwrap();
+        let gains = final_gains();
+        let rm = RobustModel::build(&v, &tr, &gains, Kind::Flexible, 55.0, 20.0, &Uncertainty::default()).unwrap();
+        let worst = [0.8502, 0.8502, -0.85, 0.8507, -0.85];
+        let coarse = rm.check_worst_case(&rm.lft(DEFAULT_RANK_TOL).unwrap(), &worst).unwrap();
+        let fine = rm.check_worst_case(&rm.lft(1e-6).unwrap(), &worst).unwrap();
+        println!("rank tolerance 1e-4: {coarse:?}; 1e-6: {fine:?}");
+        assert!(coarse.abscissa_lft_rad_s.abs() < 1e-4 && !coarse.confirmed, "{coarse:?}");
+        assert!(coarse.abscissa_fit_rad_s < -WORST_CASE_CONFIRM_RAD_S, "{coarse:?}");
+        assert!(fine.abscissa_lft_rad_s < -WORST_CASE_CONFIRM_RAD_S, "{fine:?}");
+        assert!(rm.check_worst_case(&rm.lft(1e-6).unwrap(), &worst[..4]).is_err());
     }
 }

@@ -16,7 +16,7 @@ use models::Kind;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use synth::gains::GainSchedule;
-use synth::robust::{brute_force_k_max_lft, RobustModel, Uncertainty};
+use synth::robust::{brute_force_k_max_lft, RobustModel, Uncertainty, WorstCaseCheck};
 
 use crate::args::{Cli, MuArgs, MuMarginArgs, MussvArgs};
 use crate::commands::{vehicle_and_trajectory, UsageError};
@@ -278,6 +278,9 @@ struct ModelMargin {
     critical_frequency_rad_s: f64,
     /// Physical values of the worst-case parameters.
     worst_case: Vec<(String, f64)>,
+    /// The largest real part of the poles at the worst case, of the LFT and of the fitted model
+    /// (`RobustModel::check_worst_case`); None without a destabilising perturbation.
+    worst_case_check: Option<WorstCaseCheck>,
     /// Where the k_max upper bound comes from (see `margin_of`).
     lower_bound_method: String,
     /// The branch and bound in parameter space (`--boxes`), when it ran: its own bounds and
@@ -377,6 +380,26 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                             (p.name.clone(), p.value(d))
                         })
                         .collect();
+                    // The worst case on the fitted model: a crossing that the LFT's truncation
+                    // made is said so (status), not passed off as the model's.
+                    let mut delta = vec![0.0; names.len()];
+                    let mut at = 0;
+                    for &(pi, size) in &lft.blocks {
+                        delta[pi] = m.worst_delta.get(at).copied().unwrap_or(0.0);
+                        at += size;
+                    }
+                    let (worst_case_check, status) = if !m.k_max_upper.is_finite() {
+                        (None, status)
+                    } else {
+                        match rm.check_worst_case(&lft, &delta) {
+                            Ok(c) if !c.confirmed => (Some(c), format!(
+                                "{status}; k_max upper not confirmed on the fitted model: its nearest pole at the worst case is {:.2e} rad/s from the axis (the LFT's {:.2e}), the crossing is the truncation's: rerun with --rank-tol 1e-6",
+                                -c.abscissa_fit_rad_s, -c.abscissa_lft_rad_s
+                            )),
+                            Ok(c) => (Some(c), status),
+                            Err(e) => (None, format!("{status}; worst-case check on the fitted model failed: {e}")),
+                        }
+                    };
                     let mu_curve: Vec<[f64; 3]> = m.curve.iter().map(|p| [p.omega_rad_s, p.lower, p.upper]).collect();
                     curves.push((t, p0, mu_curve.clone()));
                     ModelMargin {
@@ -392,6 +415,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                         k_max_brute_lft,
                         critical_frequency_rad_s: m.critical_frequency_rad_s,
                         worst_case,
+                        worst_case_check,
                         lower_bound_method: m.lower_bound_method.into(),
                         branch_and_bound: bb,
                         status,
@@ -411,6 +435,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                     k_max_brute_lft,
                     critical_frequency_rad_s: f64::NAN,
                     worst_case: Vec::new(),
+                    worst_case_check: None,
                     lower_bound_method: "none".into(),
                     branch_and_bound: None,
                     status: format!("{e:#}"),
@@ -496,6 +521,11 @@ mod tests {
             k_max_brute_lft: None,
             critical_frequency_rad_s: f64::NAN,
             worst_case: vec![("cna".into(), 0.3)],
+            worst_case_check: Some(WorstCaseCheck {
+                abscissa_lft_rad_s: 0.0,
+                abscissa_fit_rad_s: -0.5,
+                confirmed: false,
+            }),
             lower_bound_method: "parameter-space crossing".into(),
             branch_and_bound: None,
             status: "ok".into(),
