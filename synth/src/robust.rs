@@ -31,11 +31,15 @@ use crate::gains::GainSchedule;
 use crate::rmc::{analysed_plant, gain_matrix};
 
 /// Singular values of each term below this fraction of its parameters' largest are dropped from
-/// the LFT (see `ParametricModel::to_lft`): measured on the final table at (55 s, 20 deg/s), it
-/// costs 3e-6 (rigid) and 2e-6 (flexible) relative error in the closed-loop matrix and shrinks Δ
-/// from 155 to 28 (rigid) and from 433 to 78 (flexible) rows (23 and 59 after the exact
-/// reduction of [`RobustModel::lft`], 2026-12-22).
-pub const DEFAULT_RANK_TOL: f64 = 1e-4;
+/// the LFT (see `ParametricModel::to_lft`). On the final table at (55 s, 20 deg/s) it leaves Δ
+/// 26 rows (rigid) and 72 (flexible) after the exact reduction of [`RobustModel::lft`], from 155
+/// and 433 untruncated. It was 1e-4 (23 and 59 rows, 3e-6 relative error in the closed-loop
+/// matrix) until 2026-12-22: small in the matrix, but the slow drift pole's real part is 1e-4 of
+/// ‖A‖, and that truncation moved its crossing by up to 20 % (rigid 15 s: k_max upper 2.1974
+/// against 1.7590 at 1e-6 and the fitted model's sweep 1.80) and made one the fitted model does
+/// not have (flexible 55 s: k_max upper 0.8502, the fitted model stable to 1.0 on a 9⁵ grid;
+/// 1.1236 at 1e-6). At 1e-6 both sweeps agree at 15 and 55 s (docs/mu.md).
+pub const DEFAULT_RANK_TOL: f64 = 1e-6;
 
 /// Relative singular-value tolerance of the exact reduction of the LFT ([`Lft::reduced`]).
 pub const LFT_REDUCTION_TOL: f64 = 1e-12;
@@ -466,7 +470,7 @@ pub fn mu_criterion(
     let k_box = MU_SEARCH_FACTOR * spec.min_k_max;
     let settings = CrossingSettings { k_box, ..CrossingSettings::default() };
     // The search runs on the fitted polynomial itself, and the certificate on its exact
-    // (untruncated) LFT: the truncation `synth mu` uses for speed (DEFAULT_RANK_TOL) moves
+    // (untruncated) LFT: a truncation at 1e-4 (`synth mu`'s default until 2026-12-22) moves
     // the slow drift pole's stability boundary by about 10 % (measured at 55 s, 20 deg/s).
     let eval = |d: &[f64]| -> Result<Mat<f64>, String> { Ok(rm.model.eval(d)) };
     let search = smallest_destabilising(&eval, q, &settings).map_err(|e| ctx(e.to_string()))?;
@@ -659,9 +663,9 @@ mod tests {
         assert!(check.confirmed, "{check:?}");
     }
 
-    /// The flexible LFT at the default rank tolerance puts a crossing where the fitted model has
-    /// none: at the worst case that `synth mu --flex` reported at (55 s, 20 deg/s) (δ = 0.85 on
-    /// every parameter, k_max upper 0.8502, 2026-12-22) the LFT's nearest pole is 4e-6 rad/s from
+    /// The flexible LFT at the rank tolerance 1e-4 (the default until 2026-12-22) puts a crossing
+    /// where the fitted model has none: at the worst case that `synth mu --flex` reported at
+    /// (55 s, 20 deg/s) (|δ| = 0.85 on every parameter, k_max upper 0.8502) the LFT's nearest pole is 4e-6 rad/s from
     /// the axis, the fitted model's 5.5e-3 rad/s inside, and the LFT at 1e-6 is stable there too
     /// (6.6e-3 inside). `check_worst_case` says so.
     #[test]
@@ -671,7 +675,7 @@ mod tests {
         let gains = final_gains();
         let rm = RobustModel::build(&v, &tr, &gains, Kind::Flexible, 55.0, 20.0, &Uncertainty::default()).unwrap();
         let worst = [0.8502, 0.8502, -0.85, 0.8507, -0.85];
-        let coarse = rm.check_worst_case(&rm.lft(DEFAULT_RANK_TOL).unwrap(), &worst).unwrap();
+        let coarse = rm.check_worst_case(&rm.lft(1e-4).unwrap(), &worst).unwrap();
         let fine = rm.check_worst_case(&rm.lft(1e-6).unwrap(), &worst).unwrap();
         println!("rank tolerance 1e-4: {coarse:?}; 1e-6: {fine:?}");
         assert!(coarse.abscissa_lft_rad_s.abs() < 1e-4 && !coarse.confirmed, "{coarse:?}");

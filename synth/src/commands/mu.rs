@@ -337,7 +337,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
     if !(args.rank_tol.is_finite() && (0.0..1.0).contains(&args.rank_tol)) {
         return Err(usage(
             format!("--rank-tol {} is not a number in [0, 1)", args.rank_tol),
-            "e.g. --rank-tol 1e-6 (the default is 1e-4)",
+            "e.g. --rank-tol 1e-8 (the default is 1e-6)",
         ));
     }
     let gains = GainSchedule::from_file(&args.gains)?;
