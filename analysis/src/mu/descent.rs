@@ -94,36 +94,46 @@ pub(super) fn soft_objective(
     let weights: Vec<f64> = lams.iter().map(|l| ((l - top) / tau).exp()).collect();
     let total: f64 = weights.iter().sum();
     let f = top + tau * total.ln();
+    // The eigenvalues that weigh in the soft maximum, with their weights p_i.
+    let active: Vec<usize> = (0..n).filter(|&i| weights[i] / total >= 1e-12).collect();
+    let p: Vec<f64> = active.iter().map(|&i| weights[i] / total).collect();
+    // Block by block, ∂f/∂D = W P W* − V P Λ V* and ∂f/∂G = j (W P V* − V P W*) (the gradient of
+    // the module comment, weighted by the soft maximum), as products of the active columns:
+    // one gemm each instead of a scalar loop over (eigenvalue, row, column).
+    let w_act = Mat::from_fn(n, active.len(), |r, c| w[(r, active[c])]);
+    let v_act = Mat::from_fn(n, active.len(), |r, c| v[(r, active[c])]);
+    let w_p = Mat::from_fn(n, active.len(), |r, c| w_act[(r, c)] * p[c]);
+    let v_pl = Mat::from_fn(n, active.len(), |r, c| v_act[(r, c)] * (p[c] * lams[active[c]]));
     let offs = blocks.offsets();
     let jj = c64::new(0.0, 1.0);
     let mut gd = Mat::<c64>::zeros(n, n);
     let mut gg = Mat::<c64>::zeros(n, n);
-    for (i, &wt) in weights.iter().enumerate() {
-        let p = wt / total;
-        if p < 1e-12 {
-            continue;
-        }
-        let lam = lams[i];
-        for (bi, b) in blocks.blocks().iter().enumerate() {
-            let (o, k) = (offs[bi].0, b.rows());
-            match b {
-                Block::RepeatedReal(_) | Block::RepeatedComplex(_) => {
+    for (bi, b) in blocks.blocks().iter().enumerate() {
+        let (o, k) = (offs[bi].0, b.rows());
+        let (wb, vb) = (w_act.as_ref().subrows(o, k), v_act.as_ref().subrows(o, k));
+        let (wpb, vplb) = (w_p.as_ref().subrows(o, k), v_pl.as_ref().subrows(o, k));
+        match b {
+            Block::RepeatedReal(_) | Block::RepeatedComplex(_) => {
+                let dblk = wpb * wb.adjoint() - vplb * vb.adjoint();
+                gd.as_mut().submatrix_mut(o, o, k, k).copy_from(&dblk);
+                if matches!(b, Block::RepeatedReal(_)) {
+                    let x = wpb * vb.adjoint();
                     for r in 0..k {
                         for c in 0..k {
-                            let (a, bb) = (o + r, o + c);
-                            let (wa, wb, va, vb) = (w[(a, i)], w[(bb, i)], v[(a, i)], v[(bb, i)]);
-                            gd[(a, bb)] += (wa * wb.conj() - va * vb.conj() * lam) * p;
-                            if matches!(b, Block::RepeatedReal(_)) {
-                                gg[(a, bb)] += jj * (wa * vb.conj() - va * wb.conj()) * p;
-                            }
+                            gg[(o + r, o + c)] = jj * (x[(r, c)] - x[(c, r)].conj());
                         }
                     }
                 }
-                Block::FullComplex { .. } => {
-                    let t: f64 = (0..k).map(|r| w[(o + r, i)].norm_sqr() - lam * v[(o + r, i)].norm_sqr()).sum();
+            }
+            Block::FullComplex { .. } => {
+                let mut t = 0.0;
+                for c in 0..active.len() {
                     for r in 0..k {
-                        gd[(o + r, o + r)] += c64::new(p * t / k as f64, 0.0);
+                        t += (wpb[(r, c)] * wb[(r, c)].conj()).re - (vplb[(r, c)] * vb[(r, c)].conj()).re;
                     }
+                }
+                for r in 0..k {
+                    gd[(o + r, o + r)] = c64::new(t / k as f64, 0.0);
                 }
             }
         }
@@ -243,6 +253,77 @@ mod tests {
                 (an - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
                 "analytic {an} vs finite differences {fd} (β² = {lam})"
             );
+        }
+    }
+
+    /// The soft maximum's gradient in (D, G), assembled block by block from the active
+    /// eigenvectors, against central differences of f_τ along random directions in the
+    /// structure (repeated real, repeated complex and full complex blocks; τ large enough for
+    /// several eigenvalues to weigh).
+    #[test]
+    fn soft_objective_gradient_matches_finite_differences() {
+        let mut s = 11u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let blocks = BlockStructure::from_mussv(&[[-3, 0], [2, 0], [1, 1], [-2, 0]]).unwrap();
+        let n = 8;
+        let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
+        let offs = blocks.offsets();
+        // a Hermitian matrix in the structure: blocks only, full complex blocks scalar·I
+        let mut structured = |with_full: bool| {
+            let mut x = Mat::<c64>::zeros(n, n);
+            for (bi, b) in blocks.blocks().iter().enumerate() {
+                let (o, k) = (offs[bi].0, b.rows());
+                match b {
+                    Block::FullComplex { .. } => {
+                        let a = if with_full { rnd() } else { 0.0 };
+                        for r in 0..k {
+                            x[(o + r, o + r)] = c64::new(a, 0.0);
+                        }
+                    }
+                    Block::RepeatedComplex(_) if !with_full => {}
+                    _ => {
+                        for r in 0..k {
+                            x[(o + r, o + r)] = c64::new(rnd(), 0.0);
+                            for c in r + 1..k {
+                                let z = c64::new(rnd(), rnd());
+                                x[(o + r, o + c)] = z;
+                                x[(o + c, o + r)] = z.conj();
+                            }
+                        }
+                    }
+                }
+            }
+            x
+        };
+        let d = &Mat::<c64>::identity(n, n) + &structured(true) * faer::Scale(c64::new(0.3, 0.0));
+        let g = structured(false) * faer::Scale(c64::new(0.2, 0.0));
+        for tau in [0.5, 0.05] {
+            let (_, _, gd, gg) = soft_objective(m.as_ref(), &blocks, &d, &g, tau).unwrap();
+            for _ in 0..4 {
+                let (dd, dg) = (structured(true), structured(false));
+                let h = 1e-6;
+                let f = |t: f64| {
+                    let dt = &d + &dd * faer::Scale(c64::new(t, 0.0));
+                    let gt = &g + &dg * faer::Scale(c64::new(t, 0.0));
+                    soft_objective(m.as_ref(), &blocks, &dt, &gt, tau).unwrap().0
+                };
+                let fd = (f(h) - f(-h)) / (2.0 * h);
+                let mut an = 0.0;
+                for a in 0..n {
+                    for b in 0..n {
+                        an += (dd[(a, b)].conj() * gd[(a, b)]).re + (dg[(a, b)].conj() * gg[(a, b)]).re;
+                    }
+                }
+                assert!(
+                    (an - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                    "τ = {tau}: analytic {an} vs finite differences {fd}"
+                );
+            }
         }
     }
 
