@@ -250,8 +250,9 @@ impl Launcher {
     /// Calibrate the joint stiffnesses to the beam's first three bending
     /// frequencies at `t_s` (times the frequency dispersion), on a twin with
     /// the nozzle locked (the beam's configuration), and apply the profile
-    /// here. Returns the largest remaining relative error. A chain of fewer
-    /// than 4 segments (the rigid launcher) is left as it is.
+    /// here. Returns the largest remaining relative error. One segment (the
+    /// rigid launcher) is left as it is; 2 or 3 carry fewer than three bending
+    /// modes per plane and are refused.
     pub fn calibrate(&mut self, vehicle: &Vehicle, t_s: f64) -> Result<f64, SimError> {
         match self.config.segments {
             1 => return Ok(0.0),

@@ -70,9 +70,10 @@ fn mass_normalised(l: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
 /// K̃ and C̃ (every spring joint has both a stiffness and a damping) and carry λ = 0 only, so
 /// the spectrum that matters is that of [[0, Ω], [−Ω, −Φᵀ C̃ Φ]] on the elastic modes (similar to
 /// [[0, I], [−Ω², −Φᵀ C̃ Φ]] by diag(Ω, I)). The first-order matrix of all the joints instead
-/// holds a defective zero eigenvalue of multiplicity twelve and entries from 1 to 10¹³, on
-/// which the QR iterations of nalgebra (uncapped: `synth validate --segments 10` hung) and of
-/// faer (`NoConvergence` at 1 s) both failed (2026-12-22).
+/// holds a defective zero eigenvalue (six 2 × 2 Jordan blocks, q̇ = v, v̇ = 0 along the
+/// rigid-body directions), on which the QR iterations of nalgebra (uncapped:
+/// `synth validate --segments 10` hung) and of faer (`NoConvergence` at 1 s, 10 segments) both
+/// failed (2026-12-22).
 pub fn chain_spectral_radius_rad_s(launcher: &Launcher) -> Result<f64, SimError> {
     let LinearisedChain { h, k, c } = linearised_chain(launcher)?;
     let chol = h.cholesky().ok_or_else(|| SimError::Config("joint-space inertia is not positive definite".into()))?;

@@ -369,32 +369,23 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                         Err(e) => (None, format!("branch and bound: {e:#}")),
                     };
                     // Δ's diagonal → one δ per parameter (the first entry of its block).
-                    let mut at = 0;
-                    let worst_case = lft
-                        .blocks
-                        .iter()
-                        .map(|&(pi, size)| {
-                            let d = m.worst_delta.get(at).copied().unwrap_or(0.0);
-                            at += size;
-                            let p = &rm.model.parameters[pi];
-                            (p.name.clone(), p.value(d))
-                        })
-                        .collect();
-                    // The worst case on the fitted model: a crossing that the LFT's truncation
-                    // made is said so (status), not passed off as the model's.
                     let mut delta = vec![0.0; names.len()];
                     let mut at = 0;
                     for &(pi, size) in &lft.blocks {
                         delta[pi] = m.worst_delta.get(at).copied().unwrap_or(0.0);
                         at += size;
                     }
+                    let worst_case =
+                        rm.model.parameters.iter().zip(&delta).map(|(p, &d)| (p.name.clone(), p.value(d))).collect();
+                    // The worst case on the fitted model: a crossing that the LFT's truncation
+                    // made is said so (status), not passed off as the model's.
                     let (worst_case_check, status) = if !m.k_max_upper.is_finite() {
                         (None, status)
                     } else {
                         match rm.check_worst_case(&lft, &delta) {
                             Ok(c) if !c.confirmed => (Some(c), format!(
-                                "{status}; k_max upper not confirmed on the fitted model: its nearest pole at the worst case is {:.2e} rad/s from the axis (the LFT's {:.2e}), the crossing is the truncation's: rerun with --rank-tol 1e-6",
-                                -c.abscissa_fit_rad_s, -c.abscissa_lft_rad_s
+                                "{status}; k_max upper not confirmed on the fitted model: its nearest pole at the worst case is {:.2e} rad/s from the axis (the LFT's {:.2e}), the crossing is the truncation's: rerun with a --rank-tol below {:e}",
+                                -c.abscissa_fit_rad_s, -c.abscissa_lft_rad_s, args.rank_tol
                             )),
                             Ok(c) => (Some(c), status),
                             Err(e) => (None, format!("{status}; worst-case check on the fitted model failed: {e}")),
