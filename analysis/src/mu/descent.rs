@@ -94,36 +94,46 @@ pub(super) fn soft_objective(
     let weights: Vec<f64> = lams.iter().map(|l| ((l - top) / tau).exp()).collect();
     let total: f64 = weights.iter().sum();
     let f = top + tau * total.ln();
+    // The eigenvalues that weigh in the soft maximum, with their weights p_i.
+    let active: Vec<usize> = (0..n).filter(|&i| weights[i] / total >= 1e-12).collect();
+    let p: Vec<f64> = active.iter().map(|&i| weights[i] / total).collect();
+    // Block by block, ∂f/∂D = W P W* − V P Λ V* and ∂f/∂G = j (W P V* − V P W*) (the gradient of
+    // the module comment, weighted by the soft maximum), as products of the active columns:
+    // one gemm each instead of a scalar loop over (eigenvalue, row, column).
+    let w_act = Mat::from_fn(n, active.len(), |r, c| w[(r, active[c])]);
+    let v_act = Mat::from_fn(n, active.len(), |r, c| v[(r, active[c])]);
+    let w_p = Mat::from_fn(n, active.len(), |r, c| w_act[(r, c)] * p[c]);
+    let v_pl = Mat::from_fn(n, active.len(), |r, c| v_act[(r, c)] * (p[c] * lams[active[c]]));
     let offs = blocks.offsets();
     let jj = c64::new(0.0, 1.0);
     let mut gd = Mat::<c64>::zeros(n, n);
     let mut gg = Mat::<c64>::zeros(n, n);
-    for (i, &wt) in weights.iter().enumerate() {
-        let p = wt / total;
-        if p < 1e-12 {
-            continue;
-        }
-        let lam = lams[i];
-        for (bi, b) in blocks.blocks().iter().enumerate() {
-            let (o, k) = (offs[bi].0, b.rows());
-            match b {
-                Block::RepeatedReal(_) | Block::RepeatedComplex(_) => {
+    for (bi, b) in blocks.blocks().iter().enumerate() {
+        let (o, k) = (offs[bi].0, b.rows());
+        let (wb, vb) = (w_act.as_ref().subrows(o, k), v_act.as_ref().subrows(o, k));
+        let (wpb, vplb) = (w_p.as_ref().subrows(o, k), v_pl.as_ref().subrows(o, k));
+        match b {
+            Block::RepeatedReal(_) | Block::RepeatedComplex(_) => {
+                let dblk = wpb * wb.adjoint() - vplb * vb.adjoint();
+                gd.as_mut().submatrix_mut(o, o, k, k).copy_from(&dblk);
+                if matches!(b, Block::RepeatedReal(_)) {
+                    let x = wpb * vb.adjoint();
                     for r in 0..k {
                         for c in 0..k {
-                            let (a, bb) = (o + r, o + c);
-                            let (wa, wb, va, vb) = (w[(a, i)], w[(bb, i)], v[(a, i)], v[(bb, i)]);
-                            gd[(a, bb)] += (wa * wb.conj() - va * vb.conj() * lam) * p;
-                            if matches!(b, Block::RepeatedReal(_)) {
-                                gg[(a, bb)] += jj * (wa * vb.conj() - va * wb.conj()) * p;
-                            }
+                            gg[(o + r, o + c)] = jj * (x[(r, c)] - x[(c, r)].conj());
                         }
                     }
                 }
-                Block::FullComplex { .. } => {
-                    let t: f64 = (0..k).map(|r| w[(o + r, i)].norm_sqr() - lam * v[(o + r, i)].norm_sqr()).sum();
+            }
+            Block::FullComplex { .. } => {
+                let mut t = 0.0;
+                for c in 0..active.len() {
                     for r in 0..k {
-                        gd[(o + r, o + r)] += c64::new(p * t / k as f64, 0.0);
+                        t += (wpb[(r, c)] * wb[(r, c)].conj()).re - (vplb[(r, c)] * vb[(r, c)].conj()).re;
                     }
+                }
+                for r in 0..k {
+                    gd[(o + r, o + r)] = c64::new(t / k as f64, 0.0);
                 }
             }
         }
@@ -246,7 +256,7 @@ mod tests {
         }
     }
 
-    /// The soft maximum's gradient in (D, G), assembled block by block from the weighted
+    /// The soft maximum's gradient in (D, G), assembled block by block from the active
     /// eigenvectors, against central differences of f_τ along random directions in the
     /// structure (repeated real, repeated complex and full complex blocks; τ large enough for
     /// several eigenvalues to weigh).
