@@ -2,8 +2,8 @@
 //! µ issue names: `final.toml`'s table at (55 s, 20 deg/s), flexible model (actuators, three
 //! bending modes per plane, roll-off), four repeated real parameters (roll rate ±10 deg/s,
 //! flight time ±5 s, aerodynamic coefficients ±20 %, bending frequencies −15 %), the LFT that
-//! `synth mu --flex` builds (quadratic fit, each term truncated at `DEFAULT_RANK_TOL`), at the
-//! frequency of the flexible margin's critical point. `cargo bench -p synth --bench
+//! `synth mu --flex` builds (quadratic fit, each term truncated at `DEFAULT_RANK_TOL`, 1e-6 since
+//! 2026-12-22), at the frequency of the flexible margin's critical point at 1e-4. `cargo bench -p synth --bench
 //! mu_launcher`. The analysis crate's `mu` bench times a random 14 × 14 problem of four
 //! blocks; this one is the real thing. Only the quasi-Newton bound (the one `synth mu` uses
 //! beyond 8 Δ rows) is timed: the steepest descent takes 29 s here (docs/performance.md).
@@ -19,7 +19,9 @@ use models::{Kind, Trajectory, Vehicle};
 use synth::design_file::Design;
 use synth::robust::{RobustModel, Uncertainty, DEFAULT_RANK_TOL};
 
-/// The flexible margin's critical frequency at (55 s, 20 deg/s) (docs/mu.md, 0.485 rad/s).
+/// The flexible margin's critical frequency at (55 s, 20 deg/s) at the rank tolerance 1e-4
+/// (docs/mu.md, 0.485 rad/s); at the default 1e-6 it is 0.53 rad/s. Kept for comparison with
+/// the earlier figures of docs/performance.md.
 const OMEGA_RAD_S: f64 = 0.485;
 
 fn benches(c: &mut Criterion) {
