@@ -33,7 +33,7 @@ use serde::Serialize;
 use crate::freq::{log_grid, FrequencyEvaluator};
 use crate::interval_dg::{certified_dg_upper, osborne_scalings, DgScalings, Refinement};
 use crate::mu::descent::DescentSettings;
-use crate::mu::quasi_newton::upper_bound_quasi_newton;
+use crate::mu::quasi_newton::{upper_bound_quasi_newton, upper_bound_quasi_newton_from};
 use crate::mu::{mu_bounds, BlockStructure, MuError, MuSettings};
 use crate::StateSpace;
 
@@ -43,6 +43,9 @@ pub const SDP_MAX_ROWS: usize = 8;
 /// The quasi-Newton D-G bound beyond [`SDP_MAX_ROWS`]: 200 L-BFGS steps reach within 0.1 % of
 /// what 1,500 do on the launcher's ridge (docs/mu.md).
 const QUASI_NEWTON: DescentSettings = DescentSettings { max_iterations: 200, rel_tol: 1e-9 };
+
+/// Forward-and-backward sweeps of warm re-starts along the curve's D-G points (at most).
+const CONTINUATION_SWEEPS: usize = 4;
 
 /// New frequencies (each one D-G bound) the interval certificate may add where its supremum
 /// sits on an interval it bounds loosely.
@@ -279,6 +282,67 @@ fn margin(
         }
         if !grew {
             break;
+        }
+    }
+    // Continuation along the curve: the quasi-Newton bound is a local descent from Osborne's D,
+    // and the same descent started from a neighbouring frequency's final scalings often ends
+    // lower (the launcher's flexible curve jumped by 50 % between neighbours). Sweep the D-G
+    // points above the best lower bound (only they can set k_max's lower bound), forward then
+    // backward, re-starting each from the previous one's scalings and keeping what is lower,
+    // until the peak holds; then give a D-G bound to every grid point whose balanced bound is
+    // above the new peak, and sweep again.
+    // The quasi-Newton bound at ω started from given scalings, with its certified value.
+    let warm = |w: f64, from: &DgScalings| -> Result<(f64, DgScalings), MarginError> {
+        let m = evaluate(w)?;
+        let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &QUASI_NEWTON, &from.d_w, &from.g)
+            .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
+        Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
+    };
+    if !use_sdp {
+        let scaled_at = |scalings: &[(f64, DgScalings)], w: f64| scalings.iter().position(|(x, _)| *x == w);
+        for _ in 0..CONTINUATION_SWEEPS {
+            let floor = best_lower.as_ref().map_or(0.0, |b| b.0);
+            let peak_before = best_upper;
+            let forward: Vec<usize> = (0..curve.len()).collect();
+            for order in [forward.clone(), forward.into_iter().rev().collect::<Vec<_>>()] {
+                for pair in order.windows(2) {
+                    let (from, to) = (pair[0], pair[1]);
+                    if !(curve[from].sdp && curve[to].sdp) || curve[to].upper <= floor {
+                        continue;
+                    }
+                    let Some(k) = scaled_at(&scalings, curve[from].omega_rad_s) else { continue };
+                    let w = curve[to].omega_rad_s;
+                    let (value, sc) = warm(w, &scalings[k].1.clone())?;
+                    if value < curve[to].upper * (1.0 - 1e-3) {
+                        curve[to].upper = value;
+                        match scaled_at(&scalings, w) {
+                            Some(at) => scalings[at].1 = sc,
+                            None => scalings.push((w, sc)),
+                        }
+                    }
+                }
+            }
+            best_upper = curve.iter().filter(|p| p.sdp).map(|p| p.upper).fold(floor, f64::max);
+            // The grid's D-G bounds may now be needed further down the balanced ranking.
+            while let Some(i) = (0..curve.len())
+                .filter(|&i| !curve[i].sdp && curve[i].upper > best_upper)
+                .max_by(|&a, &b| curve[a].upper.total_cmp(&curve[b].upper))
+            {
+                let (upper, lower, delta, sc) = dg_upper(curve[i].omega_rad_s)?;
+                scalings.push((curve[i].omega_rad_s, sc));
+                curve[i].upper = upper;
+                curve[i].sdp = true;
+                if lower > curve[i].lower {
+                    curve[i].lower = lower;
+                    if best_lower.as_ref().is_none_or(|(l, _, _)| lower > *l) {
+                        best_lower = Some((lower, curve[i].omega_rad_s, delta));
+                    }
+                }
+                best_upper = best_upper.max(upper);
+            }
+            if best_upper >= peak_before * (1.0 - 1e-3) {
+                break;
+            }
         }
     }
     let omegas: Vec<f64> = curve.iter().map(|p| p.omega_rad_s).collect();

@@ -25,11 +25,11 @@
 //! orders of magnitude this steepest descent stalls far above the optimum; [`super::quasi_newton`]
 //! is the tighter bound there, and starts from this one.
 
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{c64, Mat, MatRef, Par, Side};
 
 use super::balance::osborne_dg_scaling;
 use super::structure::{Block, BlockStructure};
-use super::upper::whitened_pencil;
 use super::{certify_upper_bound, MuError};
 
 /// Settings of [`upper_bound_descent`].
@@ -56,27 +56,101 @@ pub struct DescentBound {
 }
 
 /// β², the top eigenvector v (v* D v = 1) and w = M v; None if D is not positive definite.
-fn pencil_top(m: MatRef<c64>, d: &Mat<c64>, g: &Mat<c64>) -> Option<(f64, Vec<c64>, Vec<c64>)> {
-    let (lams, v, w) = pencil_all(m, d, g)?;
+fn pencil_top(
+    m: MatRef<c64>,
+    blocks: &BlockStructure,
+    d: &Mat<c64>,
+    g: &Mat<c64>,
+) -> Option<(f64, Vec<c64>, Vec<c64>)> {
+    let (lams, v, w) = pencil_all(m, blocks, d, g)?;
     let n = lams.len();
     Some((lams[n - 1], (0..n).map(|i| v[(i, n - 1)]).collect(), (0..n).map(|i| w[(i, n - 1)]).collect()))
 }
 
 /// All eigenvalues of the pencil (H, D) with their eigenvectors v_i (v_i* D v_i = 1) as columns
 /// of V, and W = M V; None if D is not positive definite.
-fn pencil_all(m: MatRef<c64>, d: &Mat<c64>, g: &Mat<c64>) -> Option<(Vec<f64>, Mat<c64>, Mat<c64>)> {
-    let (k, l) = whitened_pencil(m, d.as_ref(), d.as_ref(), g.as_ref()).ok()?;
-    let eig = k.self_adjoint_eigen(Side::Lower).ok()?;
-    let n = k.nrows();
+fn pencil_all(
+    m: MatRef<c64>,
+    blocks: &BlockStructure,
+    d: &Mat<c64>,
+    g: &Mat<c64>,
+) -> Option<(Vec<f64>, Mat<c64>, Mat<c64>)> {
+    let pencil = BlockPencil::new(m, blocks, d, g)?;
+    let eig = pencil.k.self_adjoint_eigen(Side::Lower).ok()?;
+    let n = pencil.k.nrows();
     let lams: Vec<f64> = (0..n).map(|i| eig.S().column_vector()[i].re).collect();
     if lams.iter().any(|x| !x.is_finite()) {
         return None;
     }
-    let mut v = eig.U().to_owned();
-    let lh = l.adjoint().to_owned();
-    faer::linalg::triangular_solve::solve_upper_triangular_in_place(lh.as_ref(), v.as_mut(), Par::Seq);
-    let w = m * &v;
+    let u = eig.U();
+    // v = L⁻* u and w = M v = L⁻* (P u), since M L⁻* = L⁻* P.
+    let v = pencil.apply_l_inv_adjoint(u);
+    let w = pencil.apply_l_inv_adjoint((&pencil.p * u).as_ref());
     Some((lams, v, w))
+}
+
+/// The whitened pencil K = L⁻¹ H L⁻* (D = L L*) built block by block. With P = L* M L⁻* and
+/// G̃ = L⁻¹ G L⁻*, K = P* P + j(G̃ P − P* G̃): since L and G̃ are block diagonal, only P* P is an
+/// n³ product, where forming H and two triangular solves of n columns (`upper::whitened_pencil`,
+/// which the certificate keeps using) cost about four.
+struct BlockPencil {
+    k: Mat<c64>,
+    p: Mat<c64>,
+    /// L_b⁻¹ of each block, at the block's offset.
+    l_inv: Vec<(usize, Mat<c64>)>,
+}
+
+impl BlockPencil {
+    fn new(m: MatRef<c64>, blocks: &BlockStructure, d: &Mat<c64>, g: &Mat<c64>) -> Option<Self> {
+        let n = m.nrows();
+        let offs = blocks.offsets();
+        let mut l_inv = Vec::with_capacity(offs.len());
+        let mut p = Mat::<c64>::zeros(n, n);
+        // L* M, row block by row block
+        let mut lm = Mat::<c64>::zeros(n, n);
+        for (bi, b) in blocks.blocks().iter().enumerate() {
+            let (o, k) = (offs[bi].0, b.rows());
+            let db = Mat::from_fn(k, k, |r, c| (d[(o + r, o + c)] + d[(o + c, o + r)].conj()) * 0.5);
+            let llt = db.llt(Side::Lower).ok()?;
+            let mut li = Mat::<c64>::identity(k, k);
+            solve_lower_triangular_in_place(llt.L(), li.as_mut(), Par::Seq);
+            lm.as_mut().subrows_mut(o, k).copy_from(llt.L().adjoint() * m.subrows(o, k));
+            l_inv.push((o, li));
+        }
+        // P = (L* M) L⁻*, column block by column block
+        for (o, li) in &l_inv {
+            let k = li.nrows();
+            p.as_mut().subcols_mut(*o, k).copy_from(lm.as_ref().subcols(*o, k) * li.adjoint());
+        }
+        // X = G̃ P, row block by row block; K = P* P + j(X − X*)
+        let mut x = Mat::<c64>::zeros(n, n);
+        for (o, li) in &l_inv {
+            let k = li.nrows();
+            let gt = li * g.as_ref().submatrix(*o, *o, k, k) * li.adjoint();
+            x.as_mut().subrows_mut(*o, k).copy_from(&gt * p.as_ref().subrows(*o, k));
+        }
+        let ptp = p.adjoint() * &p;
+        let jj = c64::new(0.0, 1.0);
+        let k = Mat::from_fn(n, n, |r, c| {
+            let a = ptp[(r, c)] + jj * (x[(r, c)] - x[(c, r)].conj());
+            let b = ptp[(c, r)] + jj * (x[(c, r)] - x[(r, c)].conj());
+            (a + b.conj()) * 0.5
+        });
+        if (0..n).any(|i| !k[(i, i)].re.is_finite()) {
+            return None;
+        }
+        Some(Self { k, p, l_inv })
+    }
+
+    /// L⁻* X, row block by row block.
+    fn apply_l_inv_adjoint(&self, x: MatRef<c64>) -> Mat<c64> {
+        let mut out = Mat::<c64>::zeros(x.nrows(), x.ncols());
+        for (o, li) in &self.l_inv {
+            let k = li.nrows();
+            out.as_mut().subrows_mut(*o, k).copy_from(li.adjoint() * x.subrows(*o, k));
+        }
+        out
+    }
 }
 
 /// The soft maximum f_τ = λ̄ + τ log Σ exp((λ_i − λ̄)/τ) of the pencil's eigenvalues, and its
@@ -88,7 +162,7 @@ pub(super) fn soft_objective(
     g: &Mat<c64>,
     tau: f64,
 ) -> Option<(f64, f64, Mat<c64>, Mat<c64>)> {
-    let (lams, v, w) = pencil_all(m, d, g)?;
+    let (lams, v, w) = pencil_all(m, blocks, d, g)?;
     let n = lams.len();
     let top = lams[n - 1];
     let weights: Vec<f64> = lams.iter().map(|l| ((l - top) / tau).exp()).collect();
@@ -154,7 +228,7 @@ pub fn upper_bound_descent(
     // Start: Osborne's balancing, D = diag(d_i² I), whichever orientation certifies lower.
     let (mut d, _) = osborne_dg_scaling(m, blocks, 50);
     let mut g = Mat::<c64>::zeros(n, n);
-    let (top0, _, _) = pencil_top(m, &d, &g)
+    let (top0, _, _) = pencil_top(m, blocks, &d, &g)
         .ok_or_else(|| MuError::Linalg { what: "descent start", detail: "D not positive definite".into() })?;
     let (mut best, mut best_d, mut best_g) = (top0, d.clone(), g.clone());
     let mut iterations = 0;
@@ -223,7 +297,9 @@ mod tests {
         let d =
             Mat::from_fn(n, n, |i, j| if i == j { c64::new(1.0 + 0.2 * i as f64, 0.0) } else { c64::new(0.0, 0.0) });
         let g = Mat::from_fn(n, n, |i, j| if i == j { c64::new(0.1, 0.0) } else { c64::new(0.0, 0.0) });
-        let (lam, v, w) = pencil_top(m.as_ref(), &d, &g).unwrap();
+        // one repeated real block of all four rows: D and G full Hermitian
+        let one_block = BlockStructure::from_mussv(&[[-4, 0]]).unwrap();
+        let (lam, v, w) = pencil_top(m.as_ref(), &one_block, &d, &g).unwrap();
         for _ in 0..5 {
             let mut dd = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
             dd = Mat::from_fn(n, n, |i, j| (dd[(i, j)] + dd[(j, i)].conj()) * 0.5);
@@ -233,6 +309,7 @@ mod tests {
             let f = |t: f64| {
                 pencil_top(
                     m.as_ref(),
+                    &one_block,
                     &(&d + &dd * faer::Scale(c64::new(t, 0.0))),
                     &(&g + &dg * faer::Scale(c64::new(t, 0.0))),
                 )
@@ -260,6 +337,68 @@ mod tests {
     /// eigenvectors, against central differences of f_τ along random directions in the
     /// structure (repeated real, repeated complex and full complex blocks; τ large enough for
     /// several eigenvalues to weigh).
+    /// The block-by-block pencil against the general one the certificate uses
+    /// (`upper::whitened_pencil`: H formed, then two triangular solves): the same K to round-off,
+    /// and its eigenvectors mapped back are the pencil's own, H v = λ D v with W = M V.
+    #[test]
+    fn block_pencil_equals_the_general_whitened_pencil() {
+        let mut s = 23u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let bs = BlockStructure::from_mussv(&[[-3, 0], [2, 0], [2, 2], [-1, 0]]).unwrap();
+        let n = bs.delta_rows();
+        let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
+        // block-diagonal Hermitian D > 0 (d I on the full block) and G (repeated real blocks only)
+        let mut d = Mat::<c64>::zeros(n, n);
+        let mut g = Mat::<c64>::zeros(n, n);
+        for (bi, b) in bs.blocks().iter().enumerate() {
+            let (o, k) = (bs.offsets()[bi].0, b.rows());
+            let a = Mat::from_fn(k, k, |_, _| c64::new(rnd(), rnd()));
+            let blk = &a * a.adjoint() + Mat::<c64>::identity(k, k) * faer::Scale(c64::new(0.3, 0.0));
+            for r in 0..k {
+                for c in 0..k {
+                    d[(o + r, o + c)] = match b {
+                        Block::FullComplex { .. } => {
+                            if r == c {
+                                blk[(0, 0)]
+                            } else {
+                                c64::new(0.0, 0.0)
+                            }
+                        }
+                        _ => blk[(r, c)],
+                    };
+                }
+            }
+            if let Block::RepeatedReal(_) = b {
+                let x = Mat::from_fn(k, k, |_, _| c64::new(rnd(), rnd()));
+                for r in 0..k {
+                    for c in 0..k {
+                        g[(o + r, o + c)] = (x[(r, c)] + x[(c, r)].conj()) * 0.5;
+                    }
+                }
+            }
+        }
+        let (k_ref, _) = crate::mu::upper::whitened_pencil(m.as_ref(), d.as_ref(), d.as_ref(), g.as_ref()).unwrap();
+        let pencil = BlockPencil::new(m.as_ref(), &bs, &d, &g).unwrap();
+        assert!((&pencil.k - &k_ref).norm_l2() <= 1e-13 * k_ref.norm_l2(), "K differs");
+        let (lams, v, w) = pencil_all(m.as_ref(), &bs, &d, &g).unwrap();
+        let jj = c64::new(0.0, 1.0);
+        let gm = &g * &m;
+        let h = m.adjoint() * &d * &m + (&gm - gm.adjoint()) * faer::Scale(jj);
+        for (i, &lam) in lams.iter().enumerate() {
+            let vi = v.as_ref().col(i);
+            let r = &h * vi - (&d * vi) * faer::Scale(c64::new(lam, 0.0));
+            assert!(r.norm_l2() <= 1e-12 * h.norm_l2(), "H v = λ D v, residual {:e}", r.norm_l2());
+            let vdv = (vi.adjoint() * &d * vi).re;
+            assert!((vdv - 1.0).abs() <= 1e-12, "v* D v = {vdv}");
+            assert!((&m * vi - w.as_ref().col(i)).norm_l2() <= 1e-12 * m.norm_l2());
+        }
+    }
+
     #[test]
     fn soft_objective_gradient_matches_finite_differences() {
         let mut s = 11u64;

@@ -135,6 +135,14 @@ const MEMORY: usize = 12;
 /// Inner L-BFGS steps between two re-whitenings.
 const INNER_STEPS: usize = 60;
 
+/// Halvings of the step before a direction is given up. A direction that needs more is poor
+/// because the frame is: near a kink of the soft maximum or with D' far from I. Giving it up
+/// re-whitens at once (or moves to the next smoothing level), which costs one evaluation where
+/// 24 more halvings would cost 24; on the launcher's flexible LFTs (61 and 72 Δ rows, six
+/// frequencies) this cut the evaluations of 200 steps from 290–2,700 to 280–390 and gave an
+/// equal or lower bound at every one (docs/performance.md, µ, 2026-12-23).
+const MAX_HALVINGS: usize = 6;
+
 /// The D-G upper bound by limited-memory quasi-Newton descent in a whitened frame.
 ///
 /// Where the optimal D spans many orders of magnitude (the launcher's truncated LFTs near the
@@ -155,6 +163,43 @@ pub fn upper_bound_quasi_newton(
 ) -> Result<DescentBound, MuError> {
     // The start: Osborne's balancing and one steepest step per smoothing level.
     let start = upper_bound_descent(m, blocks, &DescentSettings { max_iterations: 0, ..settings.clone() })?;
+    quasi_newton_from(m, blocks, settings, start)
+}
+
+/// [`upper_bound_quasi_newton`] started from given scalings (D block diagonal Hermitian
+/// positive definite, G block diagonal Hermitian, both in the structure), typically those of a
+/// neighbouring frequency: a frequency sweep's bound at ω started where the bound at ω' ≈ ω
+/// ended. The start is certified on M first; the result is never above it.
+pub fn upper_bound_quasi_newton_from(
+    m: MatRef<c64>,
+    blocks: &BlockStructure,
+    settings: &DescentSettings,
+    d: &Mat<c64>,
+    g: &Mat<c64>,
+) -> Result<DescentBound, MuError> {
+    let n = m.nrows();
+    if m.ncols() != n || blocks.blocks().iter().any(|b| b.rows() != b.cols()) {
+        return Err(MuError::InvalidStructure("the quasi-Newton bound handles square blocks only".into()));
+    }
+    if d.nrows() != n || d.ncols() != n || g.nrows() != n || g.ncols() != n {
+        return Err(MuError::InvalidStructure(format!(
+            "warm start: D is {}×{} and G {}×{} for an M of {n} rows",
+            d.nrows(),
+            d.ncols(),
+            g.nrows(),
+            g.ncols()
+        )));
+    }
+    let value = certify_upper_bound(m, d.as_ref(), d.as_ref(), g.as_ref())?;
+    quasi_newton_from(m, blocks, settings, DescentBound { value, d: d.clone(), g: g.clone(), iterations: 0 })
+}
+
+fn quasi_newton_from(
+    m: MatRef<c64>,
+    blocks: &BlockStructure,
+    settings: &DescentSettings,
+    start: DescentBound,
+) -> Result<DescentBound, MuError> {
     let n = m.nrows();
     let (nd, ng) = coordinate_counts(blocks);
     let dim = nd + ng;
@@ -215,7 +260,7 @@ pub fn upper_bound_quasi_newton(
                 // Armijo backtracking; a step out of the positive-definite cone counts as a failure.
                 let mut step = 1.0;
                 let mut accepted = None;
-                for _ in 0..30 {
+                for _ in 0..MAX_HALVINGS {
                     let xn: Vec<f64> = x.iter().zip(&p).map(|(a, b)| a + step * b).collect();
                     if let Some(fnew) = eval(&xn, &mut grad_new) {
                         if fnew <= f + 1e-4 * step * slope {
@@ -279,6 +324,37 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A warm start never loses: from the scalings of a neighbouring matrix the bound is
+    /// certified on M itself and at most the certificate of its start; from its own final
+    /// scalings it returns at most the cold value. Wrong sizes are refused.
+    #[test]
+    fn warm_start_is_certified_and_never_above_its_start() {
+        let mut s = 57u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let bs = BlockStructure::from_mussv(&[[-3, 0], [-2, 0], [1, 1]]).unwrap();
+        let n = bs.delta_rows();
+        let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
+        let near = Mat::from_fn(n, n, |i, j| m[(i, j)] + c64::new(0.02 * rnd(), 0.02 * rnd()));
+        let settings = DescentSettings { max_iterations: 200, ..DescentSettings::default() };
+        let cold = upper_bound_quasi_newton(near.as_ref(), &bs, &settings).unwrap();
+        let start = certify_upper_bound(m.as_ref(), cold.d.as_ref(), cold.d.as_ref(), cold.g.as_ref()).unwrap();
+        let warm = upper_bound_quasi_newton_from(m.as_ref(), &bs, &settings, &cold.d, &cold.g).unwrap();
+        let check = certify_upper_bound(m.as_ref(), warm.d.as_ref(), warm.d.as_ref(), warm.g.as_ref()).unwrap();
+        assert!((warm.value - check).abs() <= 1e-12 * check, "{} is not its certificate {check}", warm.value);
+        assert!(warm.value <= start * (1.0 + 1e-12), "warm {} above its start {start}", warm.value);
+        let lower = crate::mu::lower::lower_bound(m.as_ref(), &bs, &crate::mu::MuSettings::default()).unwrap();
+        assert!(warm.value >= lower.value * (1.0 - 1e-9), "upper {} below lower {}", warm.value, lower.value);
+        let again = upper_bound_quasi_newton_from(near.as_ref(), &bs, &settings, &cold.d, &cold.g).unwrap();
+        assert!(again.value <= cold.value * (1.0 + 1e-12));
+        let small = Mat::<c64>::identity(n - 1, n - 1);
+        assert!(upper_bound_quasi_newton_from(m.as_ref(), &bs, &settings, &small, &small).is_err());
+    }
 
     /// The real coordinates of the scalings: `pack_gradient` is the adjoint of `unpack`
     /// (⟨pack(∂D, ∂G), x⟩ = Re tr(∂D* X) + Re tr(∂G* G_x)), which makes the quasi-Newton's
