@@ -25,7 +25,9 @@
 //!
 //! Speed: the cheap balanced bound σ̄(D M D⁻¹) ≥ µ_upper is computed at every frequency; the SDP
 //! upper bound only where the balanced bound exceeds the best certified value so far
-//! (branch and bound over the frequencies, valid because the D-G bound never exceeds it).
+//! (branch and bound over the frequencies, valid because the D-G bound never exceeds it). The
+//! quasi-Newton bound being a local descent, its points above the best lower bound are then
+//! re-started from their neighbours' scalings (continuation along the curve, docs/mu.md).
 
 use faer::{c64, Mat};
 use serde::Serialize;
