@@ -7,12 +7,16 @@
 //! mu_launcher`. The analysis crate's `mu` bench times a random 14 × 14 problem of four
 //! blocks; this one is the real thing. Only the quasi-Newton bound (the one `synth mu` uses
 //! beyond 8 Δ rows) is timed: the steepest descent takes 29 s here (docs/performance.md).
+//! The second bench is the whole k_max of the same model with its five parameters (bending
+//! damping −20 % added), the other target (under 2 s).
 
+use analysis::crossing::{lower_bound_of_system, CrossingSettings};
 use analysis::freq::FrequencyEvaluator;
 use analysis::mu::descent::DescentSettings;
 use analysis::mu::lower::lower_bound;
 use analysis::mu::quasi_newton::upper_bound_quasi_newton;
 use analysis::mu::{BlockStructure, MuSettings};
+use analysis::robust_margin::robust_stability_margin_given_lower;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use faer::{c64, Mat};
 use models::{Kind, Trajectory, Vehicle};
@@ -55,6 +59,29 @@ fn benches(c: &mut Criterion) {
     group.bench_function("flexible_t55_p20_four_real_upper_quasi_newton", |b| {
         b.iter(|| upper_bound_quasi_newton(black_box(m.as_ref()), &blocks, &qn_settings).unwrap())
     });
+    // The whole k_max of one flexible model, as `synth mu --flex --points 30` computes it: the
+    // five parameters of Table 5-1 (damping included), µ's lower bound from the parameter-space
+    // crossing, the 30-point grid with its refinements, the continuation along the curve and
+    // both interval certificates. About 50 s an iteration: criterion's ten samples take 9 min.
+    let unc5 = Uncertainty::default();
+    let model5 = RobustModel::build(&v, &tr, &gains, Kind::Flexible, 55.0, 20.0, &unc5).unwrap();
+    let lft5 = model5.lft(DEFAULT_RANK_TOL).unwrap();
+    let blocks5 = BlockStructure::from_mussv(&lft5.mussv_blocks()).unwrap();
+    let sys5 = lft5.stability_system().unwrap();
+    let k_max = || {
+        let (known, _) = lower_bound_of_system(&sys5, &blocks5, &CrossingSettings::default()).unwrap().unwrap();
+        robust_stability_margin_given_lower(&sys5, &blocks5, &MuSettings::default(), 30, known).unwrap()
+    };
+    let r = k_max();
+    eprintln!(
+        "flexible k_max at (55 s, 20 deg/s), Δ {:?}: [{:.4}, {:.4}] (gap {:.1} %), certified {:?}",
+        lft5.mussv_blocks(),
+        r.k_max_lower,
+        r.k_max_upper,
+        100.0 * (r.k_max_upper - r.k_max_lower) / r.k_max_upper,
+        r.k_max_lower_certified
+    );
+    group.bench_function("flexible_t55_p20_whole_k_max_five_real", |b| b.iter(k_max));
     group.finish();
 }
 
