@@ -293,14 +293,14 @@ fn margin(
     // backward, re-starting each from the previous one's scalings and keeping what is lower,
     // until the peak holds; then give a D-G bound to every grid point whose balanced bound is
     // above the new peak, and sweep again.
-    // The quasi-Newton bound at ω started from given scalings, with its certified value.
-    let warm = |w: f64, from: &DgScalings| -> Result<(f64, DgScalings), MarginError> {
-        let m = evaluate(w)?;
-        let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &QUASI_NEWTON, &from.d_w, &from.g)
-            .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
-        Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
-    };
     if !use_sdp {
+        // The quasi-Newton bound at ω started from given scalings, with its certified value.
+        let warm = |w: f64, from: &DgScalings| -> Result<(f64, DgScalings), MarginError> {
+            let m = evaluate(w)?;
+            let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &QUASI_NEWTON, &from.d_w, &from.g)
+                .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
+            Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
+        };
         let scaled_at = |scalings: &[(f64, DgScalings)], w: f64| scalings.iter().position(|(x, _)| *x == w);
         for _ in 0..CONTINUATION_SWEEPS {
             let floor = best_lower.as_ref().map_or(0.0, |b| b.0);
@@ -399,6 +399,49 @@ mod tests {
         let sys = lft.stability_system().unwrap();
         let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
         (model, sys, blocks, 2.0 * z * w / c)
+    }
+
+    /// The quasi-Newton path (Δ beyond `SDP_MAX_ROWS`), continuation along the curve included,
+    /// against brute force: on random three-parameter models whose exact LFT has more than 8
+    /// rows, the margin's lower bound is never above the smallest unstable point of a 41³ sweep
+    /// of [−2, 2]³ (interior included) and its upper bound never more than a grid step below it;
+    /// every point of the curve has its upper bound at or above its lower bound.
+    #[test]
+    fn quasi_newton_margins_bracket_a_brute_force_sweep() {
+        use crate::crossing::{lower_bound_of_system, CrossingSettings};
+        use crate::test_models::{brute_force_k_max, random_three_parameter_model, Rng};
+        let mut rng = Rng(11);
+        let mut compared = 0;
+        for _ in 0..3 {
+            let model = random_three_parameter_model(&mut rng);
+            let lft = model.to_lft(0.0).unwrap();
+            let sys = lft.stability_system().unwrap();
+            let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+            assert!(blocks.delta_rows() > SDP_MAX_ROWS, "Δ of {} rows", blocks.delta_rows());
+            let crossing = CrossingSettings { k_box: 2.0, ..CrossingSettings::default() };
+            let Some((known, _)) = lower_bound_of_system(&sys, &blocks, &crossing).unwrap() else { continue };
+            let r = robust_stability_margin_given_lower(&sys, &blocks, &MuSettings::default(), 20, known).unwrap();
+            let (brute, h) = brute_force_k_max(&model);
+            println!(
+                "Δ {:?}: k_max in [{:.4}, {:.4}], sweep {brute:.4}",
+                lft.mussv_blocks(),
+                r.k_max_lower,
+                r.k_max_upper
+            );
+            assert!(r.k_max_lower <= brute, "lower {} above the sweep's unstable point {brute}", r.k_max_lower);
+            assert!(r.k_max_upper >= brute - h, "upper {} below the sweep {brute} − {h}", r.k_max_upper);
+            for p in &r.curve {
+                assert!(
+                    p.upper >= p.lower * (1.0 - 1e-9),
+                    "at ω = {}: upper {} below lower {}",
+                    p.omega_rad_s,
+                    p.upper,
+                    p.lower
+                );
+            }
+            compared += 1;
+        }
+        assert!(compared >= 2, "only {compared} models had a crossing in the box");
     }
 
     /// ẋ = A(δ) x for the damped oscillator ẍ + 2ζω ẋ + ω²(1 + a δ) x = 0 with a stiffness
