@@ -177,8 +177,10 @@ pub fn dg_piece(
             (found.level, DgScalings { d_w: d.clone(), d_z: d, g })
         }
         PieceScalings::QuasiNewton => {
-            let settings =
-                crate::mu::descent::DescentSettings { max_iterations: PIECE_QUASI_NEWTON_STEPS, rel_tol: 1e-9 };
+            let settings = crate::mu::descent::DescentSettings {
+                max_iterations: PIECE_QUASI_NEWTON_STEPS,
+                ..crate::mu::descent::DescentSettings::default()
+            };
             let up =
                 crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), blocks, &settings).map_err(failed)?;
             (up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })

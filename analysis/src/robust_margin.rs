@@ -27,7 +27,10 @@
 //! upper bound only where the balanced bound exceeds the best certified value so far
 //! (branch and bound over the frequencies, valid because the D-G bound never exceeds it). The
 //! quasi-Newton bound being a local descent, its points above the best lower bound are then
-//! re-started from their neighbours' scalings (continuation along the curve, docs/mu.md).
+//! re-started from their neighbours' scalings (continuation along the curve, docs/mu.md). A
+//! descent stops at the first certified bound at or below the best lower bound found so far:
+//! such a point cannot set the supremum, and stopping there changed no flexible peak
+//! (docs/mu.md, "Descents that stop at the best lower bound").
 
 use faer::{c64, Mat};
 use serde::Serialize;
@@ -44,7 +47,7 @@ pub const SDP_MAX_ROWS: usize = 8;
 
 /// The quasi-Newton D-G bound beyond [`SDP_MAX_ROWS`]: 200 L-BFGS steps reach within 0.1 % of
 /// what 1,500 do on the launcher's ridge (docs/mu.md).
-const QUASI_NEWTON: DescentSettings = DescentSettings { max_iterations: 200, rel_tol: 1e-9 };
+const QUASI_NEWTON: DescentSettings = DescentSettings { max_iterations: 200, rel_tol: 1e-9, stop_below: 0.0 };
 
 /// Forward-and-backward sweeps of warm re-starts along the curve's D-G points (at most).
 const CONTINUATION_SWEEPS: usize = 4;
@@ -73,7 +76,9 @@ pub enum MarginError {
 pub struct MuPoint {
     pub omega_rad_s: f64,
     pub lower: f64,
-    /// Certified D-G upper bound where it was computed, else the balanced bound (≥ it).
+    /// Certified D-G upper bound where it was computed, else the balanced bound (≥ it). Where
+    /// it is below the best lower bound of the curve it is the first such value the descent
+    /// found, not the point's own minimum.
     pub upper: f64,
     /// Whether `upper` is the SDP bound.
     pub sdp: bool,
@@ -215,14 +220,17 @@ fn margin(
     // system costs seconds per solve from about 14 rows of Δ on, 19 min at 28 rows).
     // (The quasi-Newton bound needs square blocks: anything else goes to the SDP.)
     let use_sdp = blocks.delta_rows() <= SDP_MAX_ROWS || blocks.blocks().iter().any(|b| b.rows() != b.cols());
-    let dg_upper = |w: f64| -> Result<(f64, f64, Mat<c64>, DgScalings), MarginError> {
+    // `floor`: the quasi-Newton descent may stop at the first certified bound at or below it (a
+    // point bounded by the best lower bound cannot set k_max's lower bound; 0 runs it out).
+    let dg_upper = |w: f64, floor: f64| -> Result<(f64, f64, Mat<c64>, DgScalings), MarginError> {
         let m = evaluate(w)?;
         let mu_err = |source| MarginError::Mu { omega_rad_s: w, source };
         if use_sdp {
             let b = mu_bounds(m.as_ref(), blocks, settings).map_err(mu_err)?;
             Ok((b.upper, b.lower, b.delta, DgScalings { d_w: b.d, d_z: b.d_z, g: b.g }))
         } else {
-            let up = upper_bound_quasi_newton(m.as_ref(), blocks, &QUASI_NEWTON).map_err(mu_err)?;
+            let qn = DescentSettings { stop_below: floor, ..QUASI_NEWTON };
+            let up = upper_bound_quasi_newton(m.as_ref(), blocks, &qn).map_err(mu_err)?;
             let low = mu_bounds(m.as_ref(), blocks, &MuSettings { balanced_only: true, ..settings.clone() })
                 .map_err(mu_err)?;
             if up.value <= low.upper {
@@ -242,7 +250,7 @@ fn margin(
         if curve[i].upper <= best_upper {
             break;
         }
-        let (upper, lower, delta, sc) = dg_upper(curve[i].omega_rad_s)?;
+        let (upper, lower, delta, sc) = dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
         scalings.push((curve[i].omega_rad_s, sc));
         curve[i].upper = upper;
         curve[i].sdp = true;
@@ -270,7 +278,7 @@ fn margin(
             .map(|j| 0.5 * (curve[i].omega_rad_s + curve[j].omega_rad_s))
             .collect();
         for w in neighbours {
-            let (upper, lower, delta, sc) = dg_upper(w)?;
+            let (upper, lower, delta, sc) = dg_upper(w, best_lower.as_ref().map_or(0.0, |b| b.0))?;
             scalings.push((w, sc));
             if upper > best_upper * 1.001 {
                 grew = true;
@@ -295,9 +303,10 @@ fn margin(
     // above the new peak, and sweep again.
     if !use_sdp {
         // The quasi-Newton bound at ω started from given scalings, with its certified value.
-        let warm = |w: f64, from: &DgScalings| -> Result<(f64, DgScalings), MarginError> {
+        let warm = |w: f64, from: &DgScalings, floor: f64| -> Result<(f64, DgScalings), MarginError> {
             let m = evaluate(w)?;
-            let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &QUASI_NEWTON, &from.d_w, &from.g)
+            let qn = DescentSettings { stop_below: floor, ..QUASI_NEWTON };
+            let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &qn, &from.d_w, &from.g)
                 .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
             Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
         };
@@ -314,7 +323,7 @@ fn margin(
                     }
                     let Some(k) = scaled_at(&scalings, curve[from].omega_rad_s) else { continue };
                     let w = curve[to].omega_rad_s;
-                    let (value, sc) = warm(w, &scalings[k].1.clone())?;
+                    let (value, sc) = warm(w, &scalings[k].1.clone(), floor)?;
                     if value < curve[to].upper * (1.0 - 1e-3) {
                         curve[to].upper = value;
                         match scaled_at(&scalings, w) {
@@ -330,7 +339,8 @@ fn margin(
                 .filter(|&i| !curve[i].sdp && curve[i].upper > best_upper)
                 .max_by(|&a, &b| curve[a].upper.total_cmp(&curve[b].upper))
             {
-                let (upper, lower, delta, sc) = dg_upper(curve[i].omega_rad_s)?;
+                let (upper, lower, delta, sc) =
+                    dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
                 scalings.push((curve[i].omega_rad_s, sc));
                 curve[i].upper = upper;
                 curve[i].sdp = true;
@@ -359,7 +369,7 @@ fn margin(
         Ok(osborne_scalings(m.as_ref(), blocks))
     };
     let scalings_at = |w: f64| -> Result<DgScalings, crate::interval::IntervalError> {
-        dg_upper(w).map(|r| r.3).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))
+        dg_upper(w, 0.0).map(|r| r.3).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))
     };
     let refinement = Refinement { scalings_at: &scalings_at, budget: CERTIFICATE_REFINEMENTS, tolerance: 0.01 };
     let dg = certified_dg_upper(sys, &grid_scalings, &fallback, &refinement)

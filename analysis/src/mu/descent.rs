@@ -38,11 +38,16 @@ pub struct DescentSettings {
     pub max_iterations: usize,
     /// Stop when an iteration lowers β² by less than this fraction.
     pub rel_tol: f64,
+    /// Stop as soon as a certified bound is at or below this value (0: never). A frequency sweep
+    /// needs only the peak of µ: a point whose bound falls below the peak known so far is done
+    /// with ([`super::quasi_newton::upper_bound_quasi_newton`] honours it; steepest descent
+    /// does not).
+    pub stop_below: f64,
 }
 
 impl Default for DescentSettings {
     fn default() -> Self {
-        Self { max_iterations: 900, rel_tol: 1e-9 }
+        Self { max_iterations: 900, rel_tol: 1e-9, stop_below: 0.0 }
     }
 }
 
@@ -498,8 +503,12 @@ mod tests {
             assert!(fast.value <= sdp.upper * allowed, "descent {} vs SDP {}", fast.value, sdp.upper);
             // The quasi-Newton bound (200 steps): measured 1.9 %, 0.1 % and 11 % above the SDP,
             // and on case 2 tighter than steepest descent (0.550 against 0.668).
-            let qn = upper_bound_quasi_newton(m.as_ref(), &bs, &DescentSettings { max_iterations: 200, rel_tol: 1e-9 })
-                .unwrap();
+            let qn = upper_bound_quasi_newton(
+                m.as_ref(),
+                &bs,
+                &DescentSettings { max_iterations: 200, ..DescentSettings::default() },
+            )
+            .unwrap();
             println!("case {case}: quasi-Newton {:.6} in {} iterations", qn.value, qn.iterations);
             assert!(qn.value >= sdp.lower * (1.0 - 1e-9), "quasi-Newton below the lower bound");
             let allowed = [1.03, 1.01, 1.15][case];

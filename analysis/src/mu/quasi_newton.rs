@@ -155,7 +155,9 @@ const MAX_HALVINGS: usize = 6;
 /// The smoothing τ of the soft maximum goes from 10 % to 10⁻⁵ of β². Every outer step's
 /// (D, G) is mapped back to the original M and certified there ([`certify_upper_bound`]); the
 /// best certified one is returned, so the value is always a valid bound for M itself.
-/// `settings.max_iterations` caps the L-BFGS steps.
+/// `settings.max_iterations` caps the L-BFGS steps; with `settings.stop_below` > 0 the descent
+/// ends at the first certified bound at or below it (the soft maximum majorises β², so an inner
+/// objective under `stop_below²` re-whitens and certifies at once).
 pub fn upper_bound_quasi_newton(
     m: MatRef<c64>,
     blocks: &BlockStructure,
@@ -201,6 +203,10 @@ fn quasi_newton_from(
     start: DescentBound,
 ) -> Result<DescentBound, MuError> {
     let n = m.nrows();
+    if start.value <= settings.stop_below {
+        return Ok(start);
+    }
+    let stop_f = settings.stop_below * settings.stop_below;
     let (nd, ng) = coordinate_counts(blocks);
     let dim = nd + ng;
     let eye = Mat::<c64>::identity(n, n);
@@ -285,7 +291,7 @@ fn quasi_newton_from(
                 std::mem::swap(&mut grad, &mut grad_new);
                 let improvement = (f - fnew) / f.abs().max(1e-300);
                 f = fnew;
-                if improvement < settings.rel_tol {
+                if improvement < settings.rel_tol || f < stop_f {
                     break;
                 }
             }
@@ -305,7 +311,7 @@ fn quasi_newton_from(
                     best = DescentBound { value, d, g, iterations: 0 };
                 }
             }
-            if steps >= settings.max_iterations {
+            if steps >= settings.max_iterations || best.value <= settings.stop_below {
                 break 'levels;
             }
             if (f_start - f) / f_start.abs().max(1e-300) < 1e-6 {
@@ -354,6 +360,47 @@ mod tests {
         assert!(again.value <= cold.value * (1.0 + 1e-12));
         let small = Mat::<c64>::identity(n - 1, n - 1);
         assert!(upper_bound_quasi_newton_from(m.as_ref(), &bs, &settings, &small, &small).is_err());
+    }
+
+    /// `stop_below`: a target between the bound's start and its end stops the descent at a
+    /// certified bound at or below the target, in fewer steps than the full descent; a target
+    /// at or above the start returns the start (Osborne's D and its steepest steps) untouched.
+    #[test]
+    fn descent_stops_at_its_target() {
+        let mut s = 91u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let bs = BlockStructure::from_mussv(&[[-3, 0], [-2, 0], [-2, 0]]).unwrap();
+        let n = bs.delta_rows();
+        let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
+        let full = upper_bound_quasi_newton(m.as_ref(), &bs, &DescentSettings::default()).unwrap();
+        let start =
+            upper_bound_descent(m.as_ref(), &bs, &DescentSettings { max_iterations: 0, ..DescentSettings::default() })
+                .unwrap();
+        assert!(full.value < 0.9 * start.value, "no room for a target: {} from {}", full.value, start.value);
+        let target = 0.5 * (full.value + start.value);
+        let stopped = upper_bound_quasi_newton(
+            m.as_ref(),
+            &bs,
+            &DescentSettings { stop_below: target, ..DescentSettings::default() },
+        )
+        .unwrap();
+        let check =
+            certify_upper_bound(m.as_ref(), stopped.d.as_ref(), stopped.d.as_ref(), stopped.g.as_ref()).unwrap();
+        assert!((stopped.value - check).abs() <= 1e-12 * check);
+        assert!(
+            stopped.value <= target && stopped.value >= full.value * (1.0 - 1e-9),
+            "{} for {target}",
+            stopped.value
+        );
+        assert!(stopped.iterations < full.iterations, "{} steps, full {}", stopped.iterations, full.iterations);
+        let above = DescentSettings { stop_below: 2.0 * start.value, ..DescentSettings::default() };
+        let none = upper_bound_quasi_newton(m.as_ref(), &bs, &above).unwrap();
+        assert_eq!((none.iterations, none.value), (start.iterations, start.value));
     }
 
     /// The real coordinates of the scalings: `pack_gradient` is the adjoint of `unpack`
