@@ -154,11 +154,23 @@ pub fn certified_balanced_upper(
     blocks: &BlockStructure,
     grid: &[f64],
 ) -> Result<Option<f64>, IntervalError> {
+    let pieces = certified_balanced_pieces(sys, blocks, grid)?;
+    Ok(pieces.iter().try_fold(0.0_f64, |worst, p| p.map(|g| worst.max(g))))
+}
+
+/// The certificate of [`certified_balanced_upper`] interval by interval: entry k bounds µ on
+/// [grid[k], grid[k + 1]] (the last on [grid[last], ∞)); None where neither end's D certified
+/// the interval.
+pub fn certified_balanced_pieces(
+    sys: &StateSpace,
+    blocks: &BlockStructure,
+    grid: &[f64],
+) -> Result<Vec<Option<f64>>, IntervalError> {
     let ev = FrequencyEvaluator::new(sys).map_err(|e| IntervalError::Numerical(e.to_string()))?;
     let scaled = |w: f64| balanced_at(sys, &ev, blocks, w, MAX_SCALING_RATIO);
     let mut points: Vec<f64> = grid.to_vec();
     points.push(f64::INFINITY);
-    let mut worst = 0.0_f64;
+    let mut pieces = Vec::with_capacity(grid.len());
     for pair in points.windows(2) {
         let (lo, hi) = (pair[0], pair[1]);
         let ends = if hi.is_finite() { vec![lo, hi] } else { vec![lo] };
@@ -168,12 +180,9 @@ pub fn certified_balanced_upper(
                 best = Some(best.map_or(g, |b| b.min(g)));
             }
         }
-        match best {
-            Some(g) => worst = worst.max(g),
-            None => return Ok(None),
-        }
+        pieces.push(best);
     }
-    Ok(Some(worst))
+    Ok(pieces)
 }
 
 /// D M D⁻¹ as a state-space system, with Osborne's per-block D of M(jω) at `omega_rad_s`:

@@ -214,17 +214,30 @@ struct Piece {
     s_lo: DgScalings,
     s_hi: Option<DgScalings>,
     /// The certified level on [lo, hi] (∞ if neither end's scalings certified it) and the
-    /// larger of the levels the ends' own scalings prove there.
+    /// larger of the levels the ends' own scalings prove there (both ∞ for an interval left to
+    /// its cap).
     level: f64,
     ends: f64,
-    /// The certified level of the interval this one was split from (∞ for a grid interval).
+    /// The D-G level certified on the interval this one was split from (∞ for a grid
+    /// interval).
     cap: f64,
+    /// The level the caller's other certificate proves on the grid interval this one lies in
+    /// (the balanced one; ∞ if none).
+    other: f64,
+    /// Not certified yet: left to `other` while that is below the supremum (`level`, `ends`
+    /// are ∞ until it is).
+    pending: bool,
 }
 
 impl Piece {
-    /// What is certified on [lo, hi]: its own level, or its parent's if lower.
-    fn effective(&self) -> f64 {
+    /// What the D-G scalings certify on [lo, hi]: its own level, or its parent's if lower.
+    fn dg(&self) -> f64 {
         self.level.min(self.cap)
+    }
+
+    /// What is certified on [lo, hi]: the D-G level, or the other certificate's if lower.
+    fn effective(&self) -> f64 {
+        self.dg().min(self.other)
     }
 }
 
@@ -241,11 +254,15 @@ pub struct Refinement<'a> {
 /// (sorted, from 0; each with the scalings computed there, if any): on each interval the
 /// scalings of either end, the better kept; `fallback(ω)` gives scalings where a point has
 /// none (e.g. Osborne's D with G = 0). The interval holding the supremum is split at its
-/// midpoint, with new scalings there, while that tightens it ([`Refinement`]). None if an
-/// interval could not be certified.
+/// midpoint, with new scalings there, while that tightens it ([`Refinement`]). `caps[k]`, where
+/// given, is a level already certified on grid interval k by another certificate (the balanced
+/// one of [`crate::interval::certified_balanced_pieces`]): each interval keeps the lower of
+/// the two, so the supremum is that of the better certificate interval by interval, never
+/// above either one's. None if an interval could be certified by neither.
 pub fn certified_dg_upper(
     sys: &StateSpace,
     grid: &[(f64, Option<DgScalings>)],
+    caps: &[Option<f64>],
     fallback: &dyn Fn(f64) -> Result<DgScalings, IntervalError>,
     refinement: &Refinement,
 ) -> Result<Option<f64>, IntervalError> {
@@ -263,7 +280,8 @@ pub fn certified_dg_upper(
         if let Some(s) = &s_hi {
             ends = ends.max(level_at(&ev, sys, s, hi)?);
         }
-        Ok(Piece { lo, hi, s_lo, s_hi, level, ends, cap: f64::INFINITY })
+        let inf = f64::INFINITY;
+        Ok(Piece { lo, hi, s_lo, s_hi, level, ends, cap: inf, other: inf, pending: false })
     };
     let scalings = |k: usize| -> Result<DgScalings, IntervalError> {
         match &grid[k].1 {
@@ -271,27 +289,60 @@ pub fn certified_dg_upper(
             None => fallback(grid[k].0),
         }
     };
+    // The intervals in decreasing order of their caps: once the next cap is at or below the
+    // supremum certified so far, no interval left can raise it, and each keeps its cap (the
+    // same supremum as certifying them all; on the launcher's flexible model the balanced caps
+    // sit below most D-G levels).
+    let cap = |k: usize| caps.get(k).copied().flatten().unwrap_or(f64::INFINITY);
+    let mut order: Vec<usize> = (0..grid.len()).collect();
+    order.sort_by(|&a, &b| cap(b).total_cmp(&cap(a)));
     let mut pieces = Vec::with_capacity(grid.len() + refinement.budget);
-    for k in 0..grid.len() {
+    let mut sup = 0.0_f64;
+    for k in order {
         let hi = grid.get(k + 1).map_or(f64::INFINITY, |p| p.0);
         let s_hi = if k + 1 < grid.len() { Some(scalings(k + 1)?) } else { None };
-        pieces.push(certify(grid[k].0, hi, scalings(k)?, s_hi)?);
-    }
-    for _ in 0..refinement.budget {
-        let Some(i) = (0..pieces.len()).max_by(|&a, &b| pieces[a].effective().total_cmp(&pieces[b].effective())) else {
-            break;
+        let piece = if cap(k) <= sup {
+            let inf = f64::INFINITY;
+            Piece {
+                lo: grid[k].0,
+                hi,
+                s_lo: scalings(k)?,
+                s_hi,
+                level: inf,
+                ends: inf,
+                cap: inf,
+                other: cap(k),
+                pending: true,
+            }
+        } else {
+            Piece { other: cap(k), ..certify(grid[k].0, hi, scalings(k)?, s_hi)? }
         };
+        sup = sup.max(piece.effective());
+        pieces.push(piece);
+    }
+    let mut budget = refinement.budget;
+    while let Some(i) = (0..pieces.len()).max_by(|&a, &b| pieces[a].effective().total_cmp(&pieces[b].effective())) {
+        if pieces[i].pending {
+            // The supremum came down to an interval left to its cap: certify it now.
+            let p = pieces.swap_remove(i);
+            pieces.push(Piece { other: p.other, ..certify(p.lo, p.hi, p.s_lo, p.s_hi)? });
+            continue;
+        }
+        if budget == 0 {
+            break;
+        }
+        budget -= 1;
         let p = &pieces[i];
         if !p.hi.is_finite() || p.effective() <= p.ends * (1.0 + refinement.tolerance) || p.hi - p.lo <= 1e-9 * p.hi {
             break;
         }
         let mid = if p.lo > 0.0 { (p.lo * p.hi).sqrt() } else { 0.5 * p.hi };
         let s_mid = (refinement.scalings_at)(mid)?;
-        let cap = p.effective();
+        let (cap, other) = (p.dg(), p.other);
         let p = pieces.swap_remove(i);
         for mut half in [certify(p.lo, mid, p.s_lo, Some(s_mid.clone()))?, certify(mid, p.hi, s_mid, p.s_hi)?] {
-            // the parent's certificate still holds on each half
-            half.cap = cap;
+            // the parent's certificates still hold on each half
+            (half.cap, half.other) = (cap, other);
             pieces.push(half);
         }
     }
@@ -308,6 +359,54 @@ pub fn osborne_scalings(m: MatRef<c64>, blocks: &crate::mu::BlockStructure) -> D
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The balanced certificate as caps, interval by interval: the capped D-G certificate is
+    /// at most the uncapped one and at most the balanced one, and still at least 1 / the
+    /// smallest unstable point of a 41³ brute-force sweep of [−2, 2]³ (a certificate of sup µ
+    /// cannot be below a µ that a destabilising parameter value attains), on random
+    /// three-parameter models.
+    #[test]
+    fn balanced_caps_never_loosen_and_never_break_the_certificate() {
+        use crate::test_models::{brute_force_k_max, random_three_parameter_model, Rng};
+        let mut rng = Rng(5);
+        let mut compared = 0;
+        for _ in 0..3 {
+            let model = random_three_parameter_model(&mut rng);
+            let lft = model.to_lft(0.0).unwrap();
+            let sys = lft.stability_system().unwrap();
+            let blocks = crate::mu::BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+            let mut grid = vec![0.0];
+            grid.extend(crate::freq::log_grid(0.01, 100.0, 25));
+            let ev = FrequencyEvaluator::new(&sys).unwrap();
+            let fallback = |w: f64| -> Result<DgScalings, IntervalError> {
+                Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), &blocks))
+            };
+            // D-G scalings from 60 quasi-Newton steps, so that the two certificates differ
+            let scalings_at = |w: f64| -> Result<DgScalings, IntervalError> {
+                let m = ev.eval_checked(w).unwrap();
+                let settings = crate::mu::descent::DescentSettings { max_iterations: 60, ..Default::default() };
+                let up = crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), &blocks, &settings).unwrap();
+                Ok(DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
+            };
+            let refinement = Refinement { scalings_at: &scalings_at, budget: 4, tolerance: 0.01 };
+            let points: Vec<(f64, Option<DgScalings>)> =
+                grid.iter().map(|&w| (w, Some(scalings_at(w).unwrap()))).collect();
+            let caps = crate::interval::certified_balanced_pieces(&sys, &blocks, &grid).unwrap();
+            let balanced = caps.iter().try_fold(0.0_f64, |m, p| p.map(|g| m.max(g)));
+            let free = certified_dg_upper(&sys, &points, &[], &fallback, &refinement).unwrap();
+            let capped = certified_dg_upper(&sys, &points, &caps, &fallback, &refinement).unwrap().unwrap();
+            let (brute, _) = brute_force_k_max(&model);
+            println!("certified µ: capped {capped:.4}, D-G {free:?}, balanced {balanced:?}; sweep k {brute:.4}");
+            for other in [free, balanced].into_iter().flatten() {
+                assert!(capped <= other * (1.0 + 1e-12), "capped {capped} above {other}");
+            }
+            if brute.is_finite() {
+                assert!(capped >= (1.0 / brute) * (1.0 - 1e-9), "capped {capped} below 1/{brute}");
+                compared += 1;
+            }
+        }
+        assert!(compared >= 2, "only {compared} models were unstable in the sweep's box");
+    }
 
     /// M(s) = ω²/(s² + 2ζωs + ω²) with one real scalar block, D = 1 and a constant G = g: the
     /// level is √(|M|² − 2g Im M) (scalar Φ = |M|² + j g (M − M̄) − β²). Every crossing the

@@ -358,21 +358,26 @@ fn margin(
         }
     }
     let omegas: Vec<f64> = curve.iter().map(|p| p.omega_rad_s).collect();
-    let balanced = crate::interval::certified_balanced_upper(sys, blocks, &omegas)
+    let balanced_pieces = crate::interval::certified_balanced_pieces(sys, blocks, &omegas)
         .map_err(|e| MarginError::Numerical(format!("interval certificate: {e}")))?;
+    let balanced = balanced_pieces.iter().try_fold(0.0_f64, |worst, p| p.map(|g| worst.max(g)));
     // The D-G certificate: each interval with the scalings of its ends (Osborne's D where no
-    // D-G bound was computed); the better of the two certificates is kept (both are valid).
+    // D-G bound was computed), capped interval by interval by the balanced one (both are
+    // valid, so each interval keeps the lower).
     let grid_scalings: Vec<(f64, Option<DgScalings>)> =
         omegas.iter().map(|&w| (w, scalings.iter().find(|(x, _)| *x == w).map(|(_, s)| s.clone()))).collect();
     let fallback = |w: f64| -> Result<DgScalings, crate::interval::IntervalError> {
         let m = response.eval_checked(w).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))?;
         Ok(osborne_scalings(m.as_ref(), blocks))
     };
+    // A refinement's descent stops at the grid's peak: its scalings need to hold µ under the
+    // peak, not at the point's own minimum (at 95 s this certified 0.0277 where running the
+    // descents out certified 0.0104; docs/mu.md).
     let scalings_at = |w: f64| -> Result<DgScalings, crate::interval::IntervalError> {
-        dg_upper(w, 0.0).map(|r| r.3).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))
+        dg_upper(w, best_upper).map(|r| r.3).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))
     };
     let refinement = Refinement { scalings_at: &scalings_at, budget: CERTIFICATE_REFINEMENTS, tolerance: 0.01 };
-    let dg = certified_dg_upper(sys, &grid_scalings, &fallback, &refinement)
+    let dg = certified_dg_upper(sys, &grid_scalings, &balanced_pieces, &fallback, &refinement)
         .map_err(|e| MarginError::Numerical(format!("D-G interval certificate: {e}")))?;
     let certified = match (balanced, dg) {
         (Some(a), Some(b)) => Some(a.min(b)),
@@ -440,6 +445,9 @@ mod tests {
             );
             assert!(r.k_max_lower <= brute, "lower {} above the sweep's unstable point {brute}", r.k_max_lower);
             assert!(r.k_max_upper >= brute - h, "upper {} below the sweep {brute} − {h}", r.k_max_upper);
+            if let Some(c) = r.k_max_lower_certified {
+                assert!(c <= brute, "certified {c} above the sweep's unstable point {brute}");
+            }
             for p in &r.curve {
                 assert!(
                     p.upper >= p.lower * (1.0 - 1e-9),

@@ -62,7 +62,7 @@ fn benches(c: &mut Criterion) {
     // The whole k_max of one flexible model, as `synth mu --flex --points 30` computes it: the
     // five parameters of Table 5-1 (damping included), µ's lower bound from the parameter-space
     // crossing, the 30-point grid with its refinements, the continuation along the curve and
-    // both interval certificates. About 50 s an iteration: criterion's ten samples take 9 min.
+    // both interval certificates. About 35 s an iteration: criterion's ten samples take 6 min.
     let unc5 = Uncertainty::default();
     let model5 = RobustModel::build(&v, &tr, &gains, Kind::Flexible, 55.0, 20.0, &unc5).unwrap();
     let lft5 = model5.lft(DEFAULT_RANK_TOL).unwrap();
