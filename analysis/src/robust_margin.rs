@@ -250,17 +250,8 @@ fn margin(
         if curve[i].upper <= best_upper {
             break;
         }
-        let (upper, lower, delta, sc) = dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
-        scalings.push((curve[i].omega_rad_s, sc));
-        curve[i].upper = upper;
-        curve[i].sdp = true;
-        if lower > curve[i].lower {
-            curve[i].lower = lower;
-            if best_lower.as_ref().is_none_or(|(l, _, _)| lower > *l) {
-                best_lower = Some((lower, curve[i].omega_rad_s, delta));
-            }
-        }
-        best_upper = best_upper.max(upper);
+        let bound = dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
+        best_upper = best_upper.max(take_dg(&mut curve[i], bound, &mut scalings, &mut best_lower));
     }
     // Refine around the highest upper bound: bisect the neighbouring intervals until the peak
     // stops growing by more than 0.1 %.
@@ -339,18 +330,8 @@ fn margin(
                 .filter(|&i| !curve[i].sdp && curve[i].upper > best_upper)
                 .max_by(|&a, &b| curve[a].upper.total_cmp(&curve[b].upper))
             {
-                let (upper, lower, delta, sc) =
-                    dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
-                scalings.push((curve[i].omega_rad_s, sc));
-                curve[i].upper = upper;
-                curve[i].sdp = true;
-                if lower > curve[i].lower {
-                    curve[i].lower = lower;
-                    if best_lower.as_ref().is_none_or(|(l, _, _)| lower > *l) {
-                        best_lower = Some((lower, curve[i].omega_rad_s, delta));
-                    }
-                }
-                best_upper = best_upper.max(upper);
+                let bound = dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
+                best_upper = best_upper.max(take_dg(&mut curve[i], bound, &mut scalings, &mut best_lower));
             }
             if best_upper >= peak_before * (1.0 - 1e-3) {
                 break;
@@ -399,6 +380,27 @@ fn margin(
         k_max_lower_certified: k_certified,
         lower_bound_method: if known.is_some() { "parameter-space crossing" } else { "Δ-space iteration" },
     })
+}
+
+/// A grid point's D-G bound `(upper, lower, Δ, scalings)` taken into the curve: the point's
+/// upper bound replaced, its scalings kept, a better lower bound kept there and, if it is the
+/// best, as the margin's. Returns the upper bound.
+fn take_dg(
+    point: &mut MuPoint,
+    (upper, lower, delta, sc): (f64, f64, Mat<c64>, DgScalings),
+    scalings: &mut Vec<(f64, DgScalings)>,
+    best_lower: &mut Option<(f64, f64, Mat<c64>)>,
+) -> f64 {
+    scalings.push((point.omega_rad_s, sc));
+    point.upper = upper;
+    point.sdp = true;
+    if lower > point.lower {
+        point.lower = lower;
+        if best_lower.as_ref().is_none_or(|(l, _, _)| lower > *l) {
+            *best_lower = Some((lower, point.omega_rad_s, delta));
+        }
+    }
+    upper
 }
 
 #[cfg(test)]

@@ -338,10 +338,6 @@ mod tests {
         }
     }
 
-    /// The soft maximum's gradient in (D, G), assembled block by block from the active
-    /// eigenvectors, against central differences of f_τ along random directions in the
-    /// structure (repeated real, repeated complex and full complex blocks; τ large enough for
-    /// several eigenvalues to weigh).
     /// The block-by-block pencil against the general one the certificate uses
     /// (`upper::whitened_pencil`: H formed, then two triangular solves): the same K to round-off,
     /// and its eigenvectors mapped back are the pencil's own, H v = λ D v with W = M V.
@@ -404,6 +400,10 @@ mod tests {
         }
     }
 
+    /// The soft maximum's gradient in (D, G), assembled block by block from the active
+    /// eigenvectors, against central differences of f_τ along random directions in the
+    /// structure (repeated real, repeated complex and full complex blocks; τ large enough for
+    /// several eigenvalues to weigh).
     #[test]
     fn soft_objective_gradient_matches_finite_differences() {
         let mut s = 11u64;
