@@ -144,23 +144,12 @@ pub fn certify_interval(sys: &StateSpace, lo: f64, hi: f64, max_tries: usize) ->
     Ok(None)
 }
 
-/// sup over ω ≥ 0 of a balanced (complex-µ) upper bound of µ_Δ(M(jω)), certified between the
-/// points of `grid` (sorted, from 0): on each interval a constant Osborne D from one of its
-/// ends, the other tried if the first fails. Every real or complex scalar and full block is
-/// covered, since inf_D σ̄(D M D⁻¹) bounds µ for any of them. None if an interval could not be
-/// certified.
-pub fn certified_balanced_upper(
-    sys: &StateSpace,
-    blocks: &BlockStructure,
-    grid: &[f64],
-) -> Result<Option<f64>, IntervalError> {
-    let pieces = certified_balanced_pieces(sys, blocks, grid)?;
-    Ok(pieces.iter().try_fold(0.0_f64, |worst, p| p.map(|g| worst.max(g))))
-}
-
-/// The certificate of [`certified_balanced_upper`] interval by interval: entry k bounds µ on
-/// [grid[k], grid[k + 1]] (the last on [grid[last], ∞)); None where neither end's D certified
-/// the interval.
+/// A balanced (complex-µ) upper bound of µ_Δ(M(jω)) certified on each interval between the
+/// points of `grid` (sorted, from 0): entry k bounds µ on [grid[k], grid[k + 1]] (the last on
+/// [grid[last], ∞)) with a constant Osborne D from one of the interval's ends, the other tried
+/// if the first fails; None where neither certified it. Their maximum bounds sup over ω ≥ 0.
+/// Every real or complex scalar and full block is covered, since inf_D σ̄(D M D⁻¹) bounds µ for
+/// any of them.
 pub fn certified_balanced_pieces(
     sys: &StateSpace,
     blocks: &BlockStructure,
@@ -221,7 +210,7 @@ fn balanced_at(
 }
 
 /// Largest ratio between two blocks' scalings in [`balanced_piece`] and
-/// [`certified_balanced_upper`]: beyond it H(γ) is too ill-conditioned for its imaginary
+/// [`certified_balanced_pieces`]: beyond it H(γ) is too ill-conditioned for its imaginary
 /// eigenvalues to be found reliably (an Osborne D at ω = 0, where a channel vanishes, reached
 /// 1e16 on the oscillator of `branch_bound`'s test, and the crossings near its natural
 /// frequency were missed).
@@ -315,6 +304,40 @@ mod tests {
         let mag = |x: f64| ev.eval_checked(x).unwrap()[(0, 0)].norm();
         let low = certify_interval(&g, 0.0, 1.0, 30).unwrap().unwrap();
         assert!(low >= mag(1.0) && low <= 1.01 * mag(1.0), "{low}");
+    }
+
+    /// The same G with one real scalar block: Osborne's D is 1, so each interval's balanced
+    /// level is its peak of |G(jω)|: never below a dense sweep inside it, within 1 % above on
+    /// the intervals away from the resonance, and the largest within 1e-3 of the closed-form
+    /// peak 1 / (2ζ√(1 − ζ²)).
+    #[test]
+    fn balanced_pieces_bound_each_interval() {
+        let (w, z) = (3.0, 0.1);
+        let g = ss(
+            vec![vec![0.0, 1.0], vec![-w * w, -2.0 * z * w]],
+            vec![vec![0.0], vec![w * w]],
+            vec![vec![1.0, 0.0]],
+            vec![vec![0.0]],
+        );
+        let blocks = BlockStructure::from_mussv(&[[-1, 0]]).unwrap();
+        let grid = vec![0.0, 1.0, 2.0, 2.9, 3.1, 5.0, 20.0];
+        let pieces = certified_balanced_pieces(&g, &blocks, &grid).unwrap();
+        assert_eq!(pieces.len(), grid.len());
+        let ev = FrequencyEvaluator::new(&g).unwrap();
+        let mag = |x: f64| ev.eval_checked(x).unwrap()[(0, 0)].norm();
+        let peak = 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
+        let mut top = 0.0_f64;
+        for (k, p) in pieces.iter().enumerate() {
+            let level = p.expect("every interval certified");
+            let (lo, hi) = (grid[k], grid.get(k + 1).copied().unwrap_or(1e4));
+            let dense = (0..=2_000).map(|i| mag(lo + (hi - lo) * i as f64 / 2_000.0)).fold(0.0, f64::max);
+            assert!(level >= dense * (1.0 - 1e-9), "[{lo}, {hi}]: {level} below the sweep's {dense}");
+            if hi < 2.9 || lo > 3.1 {
+                assert!(level <= 1.01 * dense, "[{lo}, {hi}]: {level} far above {dense}");
+            }
+            top = top.max(level);
+        }
+        assert!(top >= peak && top <= peak * 1.001, "largest {top}, peak {peak}");
     }
 
     /// Random stable 4-state, 2 × 2 systems: the bound certified over a few coarse intervals is
