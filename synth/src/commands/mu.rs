@@ -320,6 +320,18 @@ pub fn mu_panels(curves: &[(f64, f64, Vec<[f64; 3]>)]) -> Vec<Panel> {
                     if !lx.is_empty() {
                         s.push(LineSeries { label: "lower".into(), x: lx, y: ly });
                     }
+                    // Below the best lower bound the upper bound's descent stops at its first
+                    // certified value under it (robust_margin): there the curve is a bound, not
+                    // a minimum, and the line says where that starts.
+                    let best = curve.iter().map(|p| p[1]).fold(0.0, f64::max);
+                    if best > 0.0 && x.len() > 1 {
+                        let ends = vec![x[0], x[x.len() - 1]];
+                        s.push(LineSeries {
+                            label: "best lower (upper not minimised below)".into(),
+                            x: ends,
+                            y: vec![best; 2],
+                        });
+                    }
                     s
                 },
             }
