@@ -276,18 +276,23 @@ mod tests {
         StateSpace::unnamed(m(&a, n, n), m(&b, n, nu), m(&c, ny, n), m(&d, ny, nu)).unwrap()
     }
 
+    /// G(s) = ω² / (s² + 2ζω s + ω²).
+    fn second_order(w: f64, z: f64) -> StateSpace {
+        ss(
+            vec![vec![0.0, 1.0], vec![-w * w, -2.0 * z * w]],
+            vec![vec![0.0], vec![w * w]],
+            vec![vec![1.0, 0.0]],
+            vec![vec![0.0]],
+        )
+    }
+
     /// G(s) = ω² / (s² + 2ζω s + ω²) peaks at 1 / (2ζ√(1 − ζ²)) at ω√(1 − 2ζ²) (closed form):
     /// H(γ) has imaginary eigenvalues just below the peak and none just above, they are where
     /// |G(jω)| = γ, and the certified bound over [0, ∞) lies within 1e-3 above the peak.
     #[test]
     fn second_order_peak_is_certified() {
         let (w, z) = (3.0, 0.1);
-        let g = ss(
-            vec![vec![0.0, 1.0], vec![-w * w, -2.0 * z * w]],
-            vec![vec![0.0], vec![w * w]],
-            vec![vec![1.0, 0.0]],
-            vec![vec![0.0]],
-        );
+        let g = second_order(w, z);
         let peak = 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
         let below = crossing_frequencies(&g, 0.999 * peak).unwrap();
         assert_eq!(below.len(), 2, "{below:?}");
@@ -313,12 +318,7 @@ mod tests {
     #[test]
     fn balanced_pieces_bound_each_interval() {
         let (w, z) = (3.0, 0.1);
-        let g = ss(
-            vec![vec![0.0, 1.0], vec![-w * w, -2.0 * z * w]],
-            vec![vec![0.0], vec![w * w]],
-            vec![vec![1.0, 0.0]],
-            vec![vec![0.0]],
-        );
+        let g = second_order(w, z);
         let blocks = BlockStructure::from_mussv(&[[-1, 0]]).unwrap();
         let grid = vec![0.0, 1.0, 2.0, 2.9, 3.1, 5.0, 20.0];
         let pieces = certified_balanced_pieces(&g, &blocks, &grid).unwrap();

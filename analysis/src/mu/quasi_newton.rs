@@ -367,16 +367,10 @@ mod tests {
     /// at or above the start returns the start (Osborne's D and its steepest steps) untouched.
     #[test]
     fn descent_stops_at_its_target() {
-        let mut s = 91u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_models::Rng(91);
         let bs = BlockStructure::from_mussv(&[[-3, 0], [-2, 0], [-2, 0]]).unwrap();
         let n = bs.delta_rows();
-        let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
+        let m = Mat::from_fn(n, n, |_, _| c64::new(rng.next(), rng.next()));
         let full = upper_bound_quasi_newton(m.as_ref(), &bs, &DescentSettings::default()).unwrap();
         let start =
             upper_bound_descent(m.as_ref(), &bs, &DescentSettings { max_iterations: 0, ..DescentSettings::default() })
