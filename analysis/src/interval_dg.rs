@@ -367,14 +367,12 @@ mod tests {
     /// three-parameter models.
     #[test]
     fn balanced_caps_never_loosen_and_never_break_the_certificate() {
-        use crate::test_models::{brute_force_k_max, random_three_parameter_model, Rng};
+        use crate::test_models::{brute_force_k_max, exact_lft_system, random_three_parameter_model, Rng};
         let mut rng = Rng(5);
         let mut compared = 0;
         for _ in 0..3 {
             let model = random_three_parameter_model(&mut rng);
-            let lft = model.to_lft(0.0).unwrap();
-            let sys = lft.stability_system().unwrap();
-            let blocks = crate::mu::BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+            let (sys, blocks) = exact_lft_system(&model);
             let mut grid = vec![0.0];
             grid.extend(crate::freq::log_grid(0.01, 100.0, 25));
             let ev = FrequencyEvaluator::new(&sys).unwrap();

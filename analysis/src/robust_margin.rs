@@ -245,12 +245,12 @@ fn margin(
     let mut scalings: Vec<(f64, DgScalings)> = Vec::new();
     let mut order: Vec<usize> = (0..curve.len()).collect();
     order.sort_by(|&i, &j| curve[j].upper.total_cmp(&curve[i].upper));
-    let mut best_upper = best_lower.as_ref().map_or(0.0, |b| b.0);
+    let mut best_upper = floor_of(&best_lower);
     for &i in &order {
         if curve[i].upper <= best_upper {
             break;
         }
-        let bound = dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
+        let bound = dg_upper(curve[i].omega_rad_s, floor_of(&best_lower))?;
         best_upper = best_upper.max(take_dg(&mut curve[i], bound, &mut scalings, &mut best_lower));
     }
     // Refine around the highest upper bound: bisect the neighbouring intervals until the peak
@@ -269,7 +269,7 @@ fn margin(
             .map(|j| 0.5 * (curve[i].omega_rad_s + curve[j].omega_rad_s))
             .collect();
         for w in neighbours {
-            let (upper, lower, delta, sc) = dg_upper(w, best_lower.as_ref().map_or(0.0, |b| b.0))?;
+            let (upper, lower, delta, sc) = dg_upper(w, floor_of(&best_lower))?;
             scalings.push((w, sc));
             if upper > best_upper * 1.001 {
                 grew = true;
@@ -303,7 +303,7 @@ fn margin(
         };
         let scaled_at = |scalings: &[(f64, DgScalings)], w: f64| scalings.iter().position(|(x, _)| *x == w);
         for _ in 0..CONTINUATION_SWEEPS {
-            let floor = best_lower.as_ref().map_or(0.0, |b| b.0);
+            let floor = floor_of(&best_lower);
             let peak_before = best_upper;
             let forward: Vec<usize> = (0..curve.len()).collect();
             for order in [forward.clone(), forward.into_iter().rev().collect::<Vec<_>>()] {
@@ -330,7 +330,7 @@ fn margin(
                 .filter(|&i| !curve[i].sdp && curve[i].upper > best_upper)
                 .max_by(|&a, &b| curve[a].upper.total_cmp(&curve[b].upper))
             {
-                let bound = dg_upper(curve[i].omega_rad_s, best_lower.as_ref().map_or(0.0, |b| b.0))?;
+                let bound = dg_upper(curve[i].omega_rad_s, floor_of(&best_lower))?;
                 best_upper = best_upper.max(take_dg(&mut curve[i], bound, &mut scalings, &mut best_lower));
             }
             if best_upper >= peak_before * (1.0 - 1e-3) {
@@ -382,6 +382,12 @@ fn margin(
     })
 }
 
+/// The best lower bound of µ found so far (0 before any): no upper bound over the grid can
+/// be below it.
+fn floor_of(best_lower: &Option<(f64, f64, Mat<c64>)>) -> f64 {
+    best_lower.as_ref().map_or(0.0, |b| b.0)
+}
+
 /// A grid point's D-G bound `(upper, lower, Δ, scalings)` taken into the curve: the point's
 /// upper bound replaced, its scalings kept, a better lower bound kept there and, if it is the
 /// best, as the margin's. Returns the upper bound.
@@ -426,22 +432,20 @@ mod tests {
     #[test]
     fn quasi_newton_margins_bracket_a_brute_force_sweep() {
         use crate::crossing::{lower_bound_of_system, CrossingSettings};
-        use crate::test_models::{brute_force_k_max, random_three_parameter_model, Rng};
+        use crate::test_models::{brute_force_k_max, exact_lft_system, random_three_parameter_model, Rng};
         let mut rng = Rng(11);
         let mut compared = 0;
         for _ in 0..3 {
             let model = random_three_parameter_model(&mut rng);
-            let lft = model.to_lft(0.0).unwrap();
-            let sys = lft.stability_system().unwrap();
-            let blocks = BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+            let (sys, blocks) = exact_lft_system(&model);
             assert!(blocks.delta_rows() > SDP_MAX_ROWS, "Δ of {} rows", blocks.delta_rows());
             let crossing = CrossingSettings { k_box: 2.0, ..CrossingSettings::default() };
             let Some((known, _)) = lower_bound_of_system(&sys, &blocks, &crossing).unwrap() else { continue };
             let r = robust_stability_margin_given_lower(&sys, &blocks, &MuSettings::default(), 20, known).unwrap();
             let (brute, h) = brute_force_k_max(&model);
             println!(
-                "Δ {:?}: k_max in [{:.4}, {:.4}], sweep {brute:.4}",
-                lft.mussv_blocks(),
+                "Δ of {} rows: k_max in [{:.4}, {:.4}], sweep {brute:.4}",
+                blocks.delta_rows(),
                 r.k_max_lower,
                 r.k_max_upper
             );

@@ -37,6 +37,14 @@ pub(crate) fn random_three_parameter_model(rng: &mut Rng) -> ParametricModel {
     ParametricModel::new(params, n, a0, terms).unwrap()
 }
 
+/// The stability system of a model's exact LFT (no truncation) and its Δ structure.
+pub(crate) fn exact_lft_system(model: &ParametricModel) -> (crate::StateSpace, crate::mu::BlockStructure) {
+    let lft = model.to_lft(0.0).unwrap();
+    let sys = lft.stability_system().unwrap();
+    let blocks = crate::mu::BlockStructure::from_mussv(&lft.mussv_blocks()).unwrap();
+    (sys, blocks)
+}
+
 /// The smallest ‖δ‖∞ over an unstable point of a 41³ grid of [−2, 2]³ (interior included), and
 /// the grid step 0.1.
 pub(crate) fn brute_force_k_max(model: &ParametricModel) -> (f64, f64) {
