@@ -39,9 +39,9 @@ pub struct DescentSettings {
     /// Stop when an iteration lowers β² by less than this fraction.
     pub rel_tol: f64,
     /// Stop as soon as a certified bound is at or below this value (0: never). A frequency sweep
-    /// needs only the peak of µ: a point whose bound falls below the peak known so far is done
-    /// with ([`super::quasi_newton::upper_bound_quasi_newton`] honours it; steepest descent
-    /// does not).
+    /// needs only the peak of µ: a point whose bound falls below a known lower bound of that
+    /// peak (the margin uses the best lower bound of µ found) is done with
+    /// ([`super::quasi_newton::upper_bound_quasi_newton`] honours it; steepest descent does not).
     pub stop_below: f64,
 }
 
