@@ -612,7 +612,7 @@ mod tests {
     #[test]
     fn random_models_are_bracketed_around_a_brute_force_sweep() {
         let mut rng = Rng(7);
-        let (mut compared, mut converged, mut seeded_cases) = (0, 0, 0);
+        let (mut compared, mut converged, mut seeded_cases, mut gained) = (0, 0, 0, 0);
         for case in 0..4 {
             let model = random_three_parameter_model(&mut rng);
             let Some((_, sys, blocks)) = three_block_system(&model) else { continue };
@@ -631,23 +631,43 @@ mod tests {
             if bb.status == BranchBoundStatus::Converged {
                 assert!(bb.k_max_upper <= 1.05 * bb.k_max_lower, "case {case}: {bb:?}");
                 converged += 1;
-                if bb.boxes_examined > 10 {
-                    // the cube of 90 % of the lower bound known stable: the same bounds in
-                    // fewer boxes
-                    let cube = 0.9 * bb.k_max_lower;
-                    let with_cube = BranchBoundSettings { known_stable: cube, ..settings.clone() };
-                    let seeded = branch_and_bound(&sys, &blocks, 1.0 / known.mu_lower, &with_cube).unwrap();
-                    println!("  seeded with [−{cube:.4}, {cube:.4}]³: {seeded:?}");
-                    assert!(seeded.k_max_lower >= bb.k_max_lower * (1.0 - 1e-12), "case {case}: {seeded:?}");
-                    assert!(seeded.boxes_examined < bb.boxes_examined, "case {case}: {seeded:?}");
-                    seeded_cases += 1;
+            }
+            // On the first two cases, the cube of 90 % of the lower bound known stable: the same
+            // bounds or better in as many boxes or fewer. (Without the full D-G pieces and to
+            // 0.5 %, so that the search needs many boxes: with them, since a finite interval's
+            // D-G certificate no longer needs the level at ω = ∞, it takes one to three.)
+            if seeded_cases < 2 {
+                let weak = BranchBoundSettings { full_dg: false, target_ratio: 1.005, ..settings.clone() };
+                let plain = branch_and_bound(&sys, &blocks, 1.0 / known.mu_lower, &weak).unwrap();
+                assert!(plain.k_max_lower <= plain.k_max_upper.min(brute + 1e-12), "case {case}: {plain:?}");
+                let cube = 0.9 * plain.k_max_lower;
+                let with_cube = BranchBoundSettings { known_stable: cube, ..weak };
+                let seeded = branch_and_bound(&sys, &blocks, 1.0 / known.mu_lower, &with_cube).unwrap();
+                println!(
+                    "  without full D-G: [{:.5}, {:.5}] in {} boxes; seeded with [−{cube:.4}, {cube:.4}]³: [{:.5}, {:.5}] in {}",
+                    plain.k_max_lower,
+                    plain.k_max_upper,
+                    plain.boxes_examined,
+                    seeded.k_max_lower,
+                    seeded.k_max_upper,
+                    seeded.boxes_examined
+                );
+                assert!(seeded.k_max_lower >= plain.k_max_lower * (1.0 - 1e-12), "case {case}: {seeded:?}");
+                assert!(seeded.k_max_lower <= seeded.k_max_upper.min(brute + 1e-12), "case {case}: {seeded:?}");
+                assert!(seeded.boxes_examined <= plain.boxes_examined, "case {case}: {seeded:?}");
+                if seeded.k_max_lower > plain.k_max_lower || seeded.boxes_examined < plain.boxes_examined {
+                    gained += 1;
                 }
+                seeded_cases += 1;
             }
             compared += 1;
         }
-        // (with the 600-box budget of the test, cases 0, 1 and 3 converge, in 163, 1 and 1
-        // boxes; case 2 does not)
-        assert!(compared == 4 && converged >= 3 && seeded_cases >= 1, "{compared} compared, {converged} converged");
+        // (with the 600-box budget of the test all four converge, in 1, 1, 3 and 1 boxes; to
+        // 0.5 %, in 5, 1, 9 and 1. Before 2026-12-24 cases 0, 1 and 3 converged to 5 %, in 163,
+        // 1 and 1 boxes, and case 2 did not. Seeded, without the full D-G pieces: case 0 from
+        // 0.38952 to 0.45444 in 600 boxes, case 1 the same bounds in 307 boxes instead of 315)
+        assert!(compared == 4 && converged >= 3, "{compared} compared, {converged} converged");
+        assert!(seeded_cases == 2 && gained >= 1, "{seeded_cases} seeded, {gained} gained");
     }
 
     #[test]

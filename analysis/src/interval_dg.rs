@@ -44,6 +44,25 @@ fn inverse(x: &Mat<c64>) -> Result<Mat<c64>, IntervalError> {
     Ok(y)
 }
 
+/// Refuses a β within 1e-9 (relative) of a level the scalings have at ω = ∞, where R = Φ_β(∞)
+/// is singular. Measured in the whitened frame (the eigenvalues of D_w^{-1/2} R D_w^{-1/2} + β²),
+/// since H does not change when the input is rescaled and a plain condition number of R would
+/// refuse every ill-conditioned D_w: the optimised scalings of the launcher's loops have them.
+fn check_distance_from_levels_at_infinity(dm: &Mat<c64>, s: &DgScalings, beta: f64) -> Result<(), IntervalError> {
+    let failed = |e: String| IntervalError::Numerical(format!("levels at ω = ∞: {e}"));
+    let (k, _) = crate::mu::upper::whitened_pencil(dm.as_ref(), s.d_w.as_ref(), s.d_z.as_ref(), s.g.as_ref())
+        .map_err(|e| failed(e.to_string()))?;
+    let eig = k.self_adjoint_eigenvalues(faer::Side::Lower).map_err(|e| failed(format!("{e:?}")))?;
+    let b2 = beta * beta;
+    let scale = eig.iter().fold(b2, |m, l| m.max(l.abs()));
+    match eig.iter().map(|l| (l - b2).abs()).fold(f64::INFINITY, f64::min) {
+        gap if gap >= 1e-9 * scale => Ok(()),
+        gap => Err(IntervalError::Numerical(format!(
+            "R = Φ_β(∞) is nearly singular at β = {beta}: β² is {gap:.3e} from a level² of the scalings at ∞"
+        ))),
+    }
+}
+
 /// The smallest β the scalings prove at ω (ω = ∞: at M(∞) = D_m).
 fn level_at(ev: &FrequencyEvaluator, sys: &StateSpace, s: &DgScalings, w: f64) -> Result<f64, IntervalError> {
     let m = if w.is_finite() {
@@ -57,7 +76,8 @@ fn level_at(ev: &FrequencyEvaluator, sys: &StateSpace, s: &DgScalings, w: f64) -
 
 /// The frequencies ω ≥ 0 where Φ_β(jω) is singular for these scalings (the imaginary
 /// eigenvalues of H, taken with a generous tolerance: a spurious one only makes a certificate
-/// more cautious). β must be above the level the scalings prove at ω = ∞ (R ≺ 0).
+/// more cautious). R = Φ_β(∞) must be nonsingular (an error otherwise); it need not be negative
+/// definite, which it is only when β is above the level the scalings prove at ω = ∞.
 pub fn dg_crossing_frequencies(
     sys: &StateSpace,
     ev: &FrequencyEvaluator,
@@ -71,6 +91,7 @@ pub fn dg_crossing_frequencies(
     let b2 = beta * beta;
     let r = dm.adjoint() * &s.d_z * &dm + (&s.g * &dm - dm.adjoint() * &gstar) * faer::Scale(j)
         - &s.d_w * faer::Scale(c64::new(b2, 0.0));
+    check_distance_from_levels_at_infinity(&dm, s, beta)?;
     let ri = inverse(&r)?;
     let q = c.adjoint() * &s.d_z * &c;
     let sm = c.adjoint() * (&s.d_z * &dm - &gstar * faer::Scale(j));
@@ -106,7 +127,18 @@ pub fn dg_crossing_frequencies(
 }
 
 /// The smallest level β, at most `max_tries` raises above the levels the scalings prove at the
-/// ends (and at ω = ∞), that they prove on all of [lo, hi] (hi may be +∞); None if none was.
+/// ends, that they prove on all of [lo, hi] (hi may be +∞, and then at ω = ∞ too); None if none
+/// was.
+///
+/// On a finite interval the level at ω = ∞ need not enter: Φ_β is continuous on [lo, hi] and
+/// negative definite at lo, so it stays so unless it is singular somewhere inside, which is an
+/// eigenvalue jω of H. That needs R = Φ_β(∞) nonsingular, not negative definite. Scalings
+/// optimised at a low frequency can prove a level at ∞ a hundred times their level at ω
+/// (the launcher's flexible loop at 0.35 rad/s: 169 against 0.89), and starting above it held
+/// every interval up to it (docs/mu.md, "The D-G certificate without the level at ∞"). The
+/// iteration from the ends' levels is tried first; where it fails, or ends above the level at
+/// ∞, the one from above that level (R ≺ 0 throughout) is tried too and the lower kept, so the
+/// result is never above what starting there alone gives.
 pub fn certify_dg_interval(
     sys: &StateSpace,
     ev: &FrequencyEvaluator,
@@ -115,13 +147,45 @@ pub fn certify_dg_interval(
     hi: f64,
     max_tries: usize,
 ) -> Result<Option<f64>, IntervalError> {
-    let mut beta = level_at(ev, sys, s, lo)?.max(level_at(ev, sys, s, hi)?).max(level_at(ev, sys, s, f64::INFINITY)?)
-        * (1.0 + 1e-6)
-        + 1e-300;
+    let ends = level_at(ev, sys, s, lo)?.max(level_at(ev, sys, s, hi)?);
+    let above_infinity = ends.max(level_at(ev, sys, s, f64::INFINITY)?) * (1.0 + 1e-6) + 1e-300;
+    let from_ends = if hi.is_finite() {
+        raise_until_certified(sys, ev, s, lo, hi, ends * (1.0 + 1e-6) + 1e-300, max_tries)?
+    } else {
+        None
+    };
+    if from_ends.is_some_and(|b| b <= above_infinity) {
+        return Ok(from_ends);
+    }
+    let from_above = raise_until_certified(sys, ev, s, lo, hi, above_infinity, max_tries)?;
+    Ok(match (from_ends, from_above) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    })
+}
+
+/// The level iteration of [`certify_dg_interval`] from β = `beta`.
+fn raise_until_certified(
+    sys: &StateSpace,
+    ev: &FrequencyEvaluator,
+    s: &DgScalings,
+    lo: f64,
+    hi: f64,
+    mut beta: f64,
+    max_tries: usize,
+) -> Result<Option<f64>, IntervalError> {
     let mut slack = 1e-6;
     for _ in 0..max_tries {
-        let inside: Vec<f64> =
-            dg_crossing_frequencies(sys, ev, s, beta)?.into_iter().filter(|&w| w >= lo && w <= hi).collect();
+        let crossings = match dg_crossing_frequencies(sys, ev, s, beta) {
+            Ok(c) => c,
+            // β at (or next to) a level the scalings have at ∞: R is singular there, so step past it
+            Err(_) if hi.is_finite() => {
+                beta *= 1.0 + 1e-4;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let inside: Vec<f64> = crossings.into_iter().filter(|&w| w >= lo && w <= hi).collect();
         if inside.is_empty() {
             return Ok(Some(beta));
         }
@@ -186,10 +250,16 @@ pub fn dg_piece(
             (up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
         }
     };
-    if level >= gamma || level_at(ev, sys, &s, f64::INFINITY)? >= gamma {
+    if level >= gamma {
         return Ok(None);
     }
-    let end = dg_crossing_frequencies(sys, ev, &s, gamma)?.into_iter().filter(|&w| w > x).fold(f64::INFINITY, f64::min);
+    // R = Φ_γ(∞) need not be negative definite for a piece that ends before ∞ (see
+    // certify_dg_interval); one that reaches ∞ needs it.
+    let Ok(crossings) = dg_crossing_frequencies(sys, ev, &s, gamma) else { return Ok(None) };
+    let end = crossings.into_iter().filter(|&w| w > x).fold(f64::INFINITY, f64::min);
+    if !end.is_finite() && level_at(ev, sys, &s, f64::INFINITY)? >= gamma {
+        return Ok(None);
+    }
     for w in crate::interval::check_points(peaks, x, end) {
         if level_at(ev, sys, &s, w)? >= gamma {
             return Ok(None);
@@ -448,5 +518,41 @@ mod tests {
         let cert = certify_dg_interval(&sys, &ev, &s, 0.0, f64::INFINITY, 30).unwrap().unwrap();
         println!("certified {cert} against the sweep's {peak}");
         assert!(cert >= peak * (1.0 - 1e-9) && cert <= peak * 1.001, "{cert} against {peak}");
+    }
+
+    /// A finite interval is certified without the level at ω = ∞. M(s) = k ω₁²/(s² + 2ζω₁s + ω₁²)
+    /// + d s/(s + a), one real scalar block, D = 1, G = g: a resonance at ω₁ = 0.05 rad/s (peak
+    /// about 1.5) under a high-pass whose level at ∞ is d = 100. On [0.01, 0.1], which holds the
+    /// resonance, the certified level lies between the maximum of a dense sweep of the closed form
+    /// √(|M|² − 2g Im M) and 0.1 % above it, with R = Φ_β(∞) indefinite the whole time; on
+    /// [0.01, ∞) it is at least d.
+    #[test]
+    fn finite_intervals_do_not_need_the_level_at_infinity() {
+        let (w1, z, k, a, d, g) = (0.05, 0.1, -0.2, 10.0, 100.0, 0.02);
+        let sys = StateSpace::unnamed(
+            Mat::from_fn(3, 3, |i, j| [[0.0, 1.0, 0.0], [-w1 * w1, -2.0 * z * w1, 0.0], [0.0, 0.0, -a]][i][j]),
+            Mat::from_fn(3, 1, |i, _| [0.0, k * w1 * w1, 1.0][i]),
+            Mat::from_fn(1, 3, |_, j| [1.0, 0.0, -d * a][j]),
+            Mat::from_fn(1, 1, |_, _| d),
+        )
+        .unwrap();
+        let ev = FrequencyEvaluator::new(&sys).unwrap();
+        let one = || Mat::from_fn(1, 1, |_, _| c64::new(1.0, 0.0));
+        let s = DgScalings { d_w: one(), d_z: one(), g: Mat::from_fn(1, 1, |_, _| c64::new(g, 0.0)) };
+        let level = |w: f64| {
+            let jw = c64::new(0.0, w);
+            let m = c64::new(k * w1 * w1, 0.0) / (c64::new(w1 * w1 - w * w, 2.0 * z * w1 * w)) + jw * d / (jw + a);
+            (m.norm_sqr() - 2.0 * g * m.im).max(0.0).sqrt()
+        };
+        let (lo, hi) = (0.01_f64, 0.1_f64);
+        let sweep_max = (0..20_000).map(|i| lo * (hi / lo).powf(i as f64 / 19_999.0)).map(level).fold(0.0, f64::max);
+        let at_infinity = level_at(&ev, &sys, &s, f64::INFINITY).unwrap();
+        assert!((at_infinity - d).abs() < 1e-9 * d, "level at ∞ {at_infinity}");
+        assert!(level(lo).max(level(hi)) < 0.9 * sweep_max, "the peak must lie inside the interval");
+        let cert = certify_dg_interval(&sys, &ev, &s, lo, hi, 30).unwrap().expect("certified");
+        println!("[{lo}, {hi}]: certified {cert}, sweep {sweep_max}, level at ∞ {at_infinity}");
+        assert!(cert >= sweep_max * (1.0 - 1e-9) && cert <= sweep_max * 1.001, "{cert} against {sweep_max}");
+        let to_infinity = certify_dg_interval(&sys, &ev, &s, lo, f64::INFINITY, 30).unwrap().expect("certified");
+        assert!(to_infinity >= d, "[{lo}, ∞) certified {to_infinity} below the level at ∞");
     }
 }
