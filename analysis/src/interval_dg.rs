@@ -520,12 +520,12 @@ mod tests {
         assert!(cert >= peak * (1.0 - 1e-9) && cert <= peak * 1.001, "{cert} against {peak}");
     }
 
-    /// A finite interval is certified without the level at ω = ∞. M(s) = k ω₁²/(s² + 2ζω₁s + ω₁²)
-    /// + d s/(s + a), one real scalar block, D = 1, G = g: a resonance at ω₁ = 0.05 rad/s (peak
-    /// about 1.5) under a high-pass whose level at ∞ is d = 100. On [0.01, 0.1], which holds the
-    /// resonance, the certified level lies between the maximum of a dense sweep of the closed form
-    /// √(|M|² − 2g Im M) and 0.1 % above it, with R = Φ_β(∞) indefinite the whole time; on
-    /// [0.01, ∞) it is at least d.
+    /// A finite interval is certified without the level at ω = ∞. With
+    /// M(s) = k ω₁²/(s² + 2ζω₁s + ω₁²) + d s/(s + a), one real scalar block, D = 1 and G = g: a
+    /// resonance at ω₁ = 0.05 rad/s (peak about 1.5) under a high-pass whose level at ∞ is
+    /// d = 100. On [0.01, 0.1], which holds the resonance, the certified level lies between the
+    /// maximum of a dense sweep of the closed form √(|M|² − 2g Im M) and 0.1 % above it, with
+    /// R = Φ_β(∞) indefinite the whole time; on [0.01, ∞) it is at least d.
     #[test]
     fn finite_intervals_do_not_need_the_level_at_infinity() {
         let (w1, z, k, a, d, g) = (0.05, 0.1, -0.2, 10.0, 100.0, 0.02);

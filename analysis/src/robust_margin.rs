@@ -246,12 +246,20 @@ fn margin(
     let mut order: Vec<usize> = (0..curve.len()).collect();
     order.sort_by(|&i, &j| curve[j].upper.total_cmp(&curve[i].upper));
     let mut best_upper = floor_of(&best_lower);
-    for &i in &order {
-        if curve[i].upper <= best_upper {
-            break;
+    // In batches of one point per core, highest balanced bound first: a batch may hold a point
+    // the sequential order would have skipped (the batch's first bound raising the best above
+    // it), which costs a core, never a bound.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut next = 0;
+    while next < order.len() && curve[order[next]].upper > best_upper {
+        let batch: Vec<usize> =
+            order[next..].iter().copied().take_while(|&i| curve[i].upper > best_upper).take(threads).collect();
+        next += batch.len();
+        let floor = floor_of(&best_lower);
+        let bounds = parallel_map(&batch, |&i| dg_upper(curve[i].omega_rad_s, floor));
+        for (&i, bound) in batch.iter().zip(bounds) {
+            best_upper = best_upper.max(take_dg(&mut curve[i], bound?, &mut scalings, &mut best_lower));
         }
-        let bound = dg_upper(curve[i].omega_rad_s, floor_of(&best_lower))?;
-        best_upper = best_upper.max(take_dg(&mut curve[i], bound, &mut scalings, &mut best_lower));
     }
     // Refine around the highest upper bound: bisect the neighbouring intervals until the peak
     // stops growing by more than 0.1 %.
@@ -305,18 +313,39 @@ fn margin(
         for _ in 0..CONTINUATION_SWEEPS {
             let floor = floor_of(&best_lower);
             let peak_before = best_upper;
-            let forward: Vec<usize> = (0..curve.len()).collect();
-            for order in [forward.clone(), forward.into_iter().rev().collect::<Vec<_>>()] {
+            // One sweep in one direction: each point re-started from the previous one's
+            // scalings (the improved ones where the previous point was improved in this
+            // sweep). Returns the improvements: (point, bound, scalings).
+            let sweep = |order: &Vec<usize>| -> Result<Vec<(usize, f64, DgScalings)>, MarginError> {
+                let mut improved: Vec<(usize, f64, DgScalings)> = Vec::new();
                 for pair in order.windows(2) {
                     let (from, to) = (pair[0], pair[1]);
                     if !(curve[from].sdp && curve[to].sdp) || curve[to].upper <= floor {
                         continue;
                     }
-                    let Some(k) = scaled_at(&scalings, curve[from].omega_rad_s) else { continue };
-                    let w = curve[to].omega_rad_s;
-                    let (value, sc) = warm(w, &scalings[k].1.clone(), floor)?;
+                    let start = match improved.last() {
+                        Some((i, _, sc)) if *i == from => sc,
+                        _ => match scaled_at(&scalings, curve[from].omega_rad_s) {
+                            Some(k) => &scalings[k].1,
+                            None => continue,
+                        },
+                    };
+                    let (value, sc) = warm(curve[to].omega_rad_s, &start.clone(), floor)?;
                     if value < curve[to].upper * (1.0 - 1e-3) {
+                        improved.push((to, value, sc));
+                    }
+                }
+                Ok(improved)
+            };
+            // The forward and the backward sweeps run side by side from the same curve, and
+            // each point keeps the lower of what they found.
+            let forward: Vec<usize> = (0..curve.len()).collect();
+            let backward: Vec<usize> = forward.iter().rev().copied().collect();
+            for found in parallel_map(&[forward, backward], sweep) {
+                for (to, value, sc) in found? {
+                    if value < curve[to].upper {
                         curve[to].upper = value;
+                        let w = curve[to].omega_rad_s;
                         match scaled_at(&scalings, w) {
                             Some(at) => scalings[at].1 = sc,
                             None => scalings.push((w, sc)),
@@ -379,6 +408,17 @@ fn margin(
         grid_only: !certified_dominates,
         k_max_lower_certified: k_certified,
         lower_bound_method: if known.is_some() { "parameter-space crossing" } else { "Δ-space iteration" },
+    })
+}
+
+/// `f` of every item, one scoped thread per item (the callers pass at most one item per core).
+fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    if items.len() <= 1 {
+        return items.iter().map(&f).collect();
+    }
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = items.iter().map(|item| scope.spawn(|| f(item))).collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
     })
 }
 
