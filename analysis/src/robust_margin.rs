@@ -293,6 +293,14 @@ fn margin(
             break;
         }
     }
+    // The quasi-Newton bound at ω started from given scalings, with its certified value.
+    let warm = |w: f64, from: &DgScalings, floor: f64| -> Result<(f64, DgScalings), MarginError> {
+        let m = evaluate(w)?;
+        let qn = DescentSettings { stop_below: floor, ..QUASI_NEWTON };
+        let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &qn, &from.d_w, &from.g)
+            .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
+        Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
+    };
     // Continuation along the curve: the quasi-Newton bound is a local descent from Osborne's D,
     // and the same descent started from a neighbouring frequency's final scalings often ends
     // lower (the launcher's flexible curve jumped by 50 % between neighbours). Sweep the D-G
@@ -301,14 +309,6 @@ fn margin(
     // until the peak holds; then give a D-G bound to every grid point whose balanced bound is
     // above the new peak, and sweep again.
     if !use_sdp {
-        // The quasi-Newton bound at ω started from given scalings, with its certified value.
-        let warm = |w: f64, from: &DgScalings, floor: f64| -> Result<(f64, DgScalings), MarginError> {
-            let m = evaluate(w)?;
-            let qn = DescentSettings { stop_below: floor, ..QUASI_NEWTON };
-            let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &qn, &from.d_w, &from.g)
-                .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
-            Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
-        };
         let scaled_at = |scalings: &[(f64, DgScalings)], w: f64| scalings.iter().position(|(x, _)| *x == w);
         for _ in 0..CONTINUATION_SWEEPS {
             let floor = floor_of(&best_lower);
@@ -383,8 +383,38 @@ fn margin(
     // A refinement's descent stops at the grid's peak: its scalings need to hold µ under the
     // peak, not at the point's own minimum (at 95 s this certified 0.0277 where running the
     // descents out certified 0.0104; docs/mu.md).
+    // Started, like the continuation, from the scalings of the nearest frequencies below and
+    // above that have them (the first that reaches the peak is kept), Osborne's D last.
     let scalings_at = |w: f64| -> Result<DgScalings, crate::interval::IntervalError> {
-        dg_upper(w, best_upper).map(|r| r.3).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))
+        let failed = |e: MarginError| crate::interval::IntervalError::Numerical(e.to_string());
+        let nearest = |below: bool| {
+            scalings
+                .iter()
+                .filter(|(x, _)| if below { *x < w } else { *x > w })
+                .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+        };
+        let mut best: Option<(f64, DgScalings)> = None;
+        if !use_sdp {
+            for (_, from) in [nearest(true), nearest(false)].into_iter().flatten() {
+                let (value, sc) = warm(w, from, best_upper).map_err(failed)?;
+                if best.as_ref().is_none_or(|b| value < b.0) {
+                    best = Some((value, sc));
+                }
+                if value <= best_upper {
+                    break;
+                }
+            }
+        }
+        match best {
+            Some((value, sc)) if value <= best_upper => Ok(sc),
+            _ => {
+                let (value, _, _, cold) = dg_upper(w, best_upper).map_err(failed)?;
+                Ok(match best {
+                    Some((warm_value, sc)) if warm_value < value => sc,
+                    _ => cold,
+                })
+            }
+        }
     };
     let refinement = Refinement { scalings_at: &scalings_at, budget: CERTIFICATE_REFINEMENTS, tolerance: 0.01 };
     let dg = certified_dg_upper(sys, &grid_scalings, &balanced_pieces, &fallback, &refinement)
