@@ -1,5 +1,5 @@
-//! Test models shared by the parameter-space tests of `crossing` and `branch_bound` (compiled
-//! for tests only).
+//! Test models and random numbers shared by the tests of `crossing`, `branch_bound`, the µ
+//! bounds and others (compiled for tests only).
 
 use faer::Mat;
 
@@ -17,6 +17,25 @@ impl Rng {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^= z >> 31;
         (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Deterministic xorshift64 (shifts 13, 7, 17; Marsaglia 2003), the sequence the µ descent, zeros
+/// and LFT tests were written with.
+pub(crate) struct XorShift(pub u64);
+
+impl XorShift {
+    /// Uniform in [−0.5, 0.5).
+    pub(crate) fn centred(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    /// Uniform in [−1, 1) (twice [`Self::centred`], exactly).
+    pub(crate) fn uniform(&mut self) -> f64 {
+        2.0 * self.centred()
     }
 }
 

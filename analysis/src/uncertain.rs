@@ -446,14 +446,15 @@ mod tests {
     use super::*;
     use faer::linalg::solvers::DenseSolveCore;
 
-    /// Deterministic pseudo-random numbers in [−1, 1] (xorshift), so failures reproduce.
+    /// Deterministic pseudo-random numbers in [−1, 1) (the shared xorshift), so failures
+    /// reproduce.
     struct Rng(u64);
     impl Rng {
         fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            let mut x = crate::test_models::XorShift(self.0);
+            let value = x.uniform();
+            self.0 = x.0;
+            value
         }
         fn mat(&mut self, r: usize, c: usize) -> Mat<f64> {
             Mat::from_fn(r, c, |_, _| self.next())

@@ -322,13 +322,8 @@ mod tests {
             Mat::zeros(1, 1),
         );
         assert_zeros(&invariant_zeros(&sys).unwrap(), &[Complex64::new(1000.0, 0.0)], 1e-12);
-        let mut seed = 0x1234_5678_9abc_def1u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::test_models::XorShift(0x1234_5678_9abc_def1u64);
+        let mut rnd = || rng.uniform();
         for (n, m, p) in [(5, 1, 2), (6, 3, 2), (4, 2, 3)] {
             let sys = ss(
                 Mat::from_fn(n, n, |_, _| rnd()),
@@ -456,13 +451,8 @@ mod tests {
     /// each a genuine rank drop of S(z).
     #[test]
     fn random_square_systems_zeros_are_rank_drops() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::test_models::XorShift(0x2545_f491_4f6c_dd1du64);
+        let mut rnd = || rng.uniform();
         for (n, m) in [(4, 1), (6, 2), (8, 2), (7, 3)] {
             let a = Mat::from_fn(n, n, |_, _| rnd());
             let b = Mat::from_fn(n, m, |_, _| rnd());

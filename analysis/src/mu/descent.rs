@@ -290,13 +290,8 @@ mod tests {
     /// The gradient formula against central differences of β² along random Hermitian directions.
     #[test]
     fn descent_gradient_matches_finite_differences() {
-        let mut s = 7u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_models::XorShift(7);
+        let mut rnd = || rng.centred();
         let n = 4;
         let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
         let d =
@@ -343,13 +338,8 @@ mod tests {
     /// and its eigenvectors mapped back are the pencil's own, H v = λ D v with W = M V.
     #[test]
     fn block_pencil_equals_the_general_whitened_pencil() {
-        let mut s = 23u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_models::XorShift(23);
+        let mut rnd = || rng.centred();
         let bs = BlockStructure::from_mussv(&[[-3, 0], [2, 0], [2, 2], [-1, 0]]).unwrap();
         let n = bs.delta_rows();
         let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
@@ -406,13 +396,8 @@ mod tests {
     /// several eigenvalues to weigh).
     #[test]
     fn soft_objective_gradient_matches_finite_differences() {
-        let mut s = 11u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_models::XorShift(11);
+        let mut rnd = || rng.centred();
         let blocks = BlockStructure::from_mussv(&[[-3, 0], [2, 0], [1, 1], [-2, 0]]).unwrap();
         let n = 8;
         let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
@@ -475,13 +460,8 @@ mod tests {
     /// bound (it is certified), and within a few per cent of the SDP optimum.
     #[test]
     fn descent_bound_is_valid_and_close_to_the_sdp_bound() {
-        let mut s = 99u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_models::XorShift(99);
+        let mut rnd = || rng.centred();
         for (case, blocks) in [vec![[-2, 0], [-2, 0], [-2, 0]], vec![[-3, 0], [1, 0], [2, 0]], vec![[-4, 0], [-2, 0]]]
             .into_iter()
             .enumerate()

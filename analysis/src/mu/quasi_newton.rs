@@ -336,13 +336,8 @@ mod tests {
     /// scalings it returns at most the cold value. Wrong sizes are refused.
     #[test]
     fn warm_start_is_certified_and_never_above_its_start() {
-        let mut s = 57u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_models::XorShift(57);
+        let mut rnd = || rng.centred();
         let bs = BlockStructure::from_mussv(&[[-3, 0], [-2, 0], [1, 1]]).unwrap();
         let n = bs.delta_rows();
         let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
@@ -402,13 +397,8 @@ mod tests {
     /// gradient the derivative along its own coordinates; and `block_sqrt` squares back to D.
     #[test]
     fn scaling_coordinates_and_block_square_root() {
-        let mut s = 31u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_models::XorShift(31);
+        let mut rnd = || rng.centred();
         let bs = BlockStructure::from_mussv(&[[-3, 0], [2, 0], [2, 2], [-1, 0]]).unwrap();
         let n = bs.delta_rows();
         let (nd, ng) = coordinate_counts(&bs);
