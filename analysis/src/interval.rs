@@ -29,6 +29,8 @@ use crate::StateSpace;
 pub enum IntervalError {
     #[error("γ = {gamma} is not above σ̄(D) = {sigma_d}: the Hamiltonian test needs γ > σ̄(D)")]
     GammaTooSmall { gamma: f64, sigma_d: f64 },
+    #[error("R = Φ_β(∞) is singular at β = {beta}: β² is {gap:.3e} from a level² the D-G scalings have at ω = ∞")]
+    SingularAtInfinity { beta: f64, gap: f64 },
     #[error("{0}")]
     Numerical(String),
 }

@@ -57,9 +57,7 @@ fn check_distance_from_levels_at_infinity(dm: &Mat<c64>, s: &DgScalings, beta: f
     let scale = eig.iter().fold(b2, |m, l| m.max(l.abs()));
     match eig.iter().map(|l| (l - b2).abs()).fold(f64::INFINITY, f64::min) {
         gap if gap >= 1e-9 * scale => Ok(()),
-        gap => Err(IntervalError::Numerical(format!(
-            "R = Φ_β(∞) is nearly singular at β = {beta}: β² is {gap:.3e} from a level² of the scalings at ∞"
-        ))),
+        gap => Err(IntervalError::SingularAtInfinity { beta, gap }),
     }
 }
 
@@ -179,7 +177,7 @@ fn raise_until_certified(
         let crossings = match dg_crossing_frequencies(sys, ev, s, beta) {
             Ok(c) => c,
             // β at (or next to) a level the scalings have at ∞: R is singular there, so step past it
-            Err(_) if hi.is_finite() => {
+            Err(IntervalError::SingularAtInfinity { .. }) if hi.is_finite() => {
                 beta *= 1.0 + 1e-4;
                 continue;
             }
@@ -255,7 +253,12 @@ pub fn dg_piece(
     }
     // R = Φ_γ(∞) need not be negative definite for a piece that ends before ∞ (see
     // certify_dg_interval); one that reaches ∞ needs it.
-    let Ok(crossings) = dg_crossing_frequencies(sys, ev, &s, gamma) else { return Ok(None) };
+    let crossings = match dg_crossing_frequencies(sys, ev, &s, gamma) {
+        Ok(c) => c,
+        // γ at a level the scalings have at ∞: no piece from these scalings at this γ
+        Err(IntervalError::SingularAtInfinity { .. }) => return Ok(None),
+        Err(e) => return Err(e),
+    };
     let end = crossings.into_iter().filter(|&w| w > x).fold(f64::INFINITY, f64::min);
     if !end.is_finite() && level_at(ev, sys, &s, f64::INFINITY)? >= gamma {
         return Ok(None);

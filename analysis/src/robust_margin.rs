@@ -30,7 +30,10 @@
 //! re-started from their neighbours' scalings (continuation along the curve, docs/mu.md). A
 //! descent stops at the first certified bound at or below the best lower bound found so far:
 //! such a point cannot set the supremum, and stopping there changed no flexible peak
-//! (docs/mu.md, "Descents that stop at the best lower bound").
+//! (docs/mu.md, "Descents that stop at the best lower bound"). The grid's D-G bounds (in
+//! batches of one point per core) and the continuation's forward and backward sweeps (side by
+//! side) use every core, with the same result on every run; the certificate's new frequencies
+//! start, like the continuation, from their neighbours' scalings.
 
 use faer::{c64, Mat};
 use serde::Serialize;
@@ -330,7 +333,7 @@ fn margin(
                             None => continue,
                         },
                     };
-                    let (value, sc) = warm(curve[to].omega_rad_s, &start.clone(), floor)?;
+                    let (value, sc) = warm(curve[to].omega_rad_s, start, floor)?;
                     if value < curve[to].upper * (1.0 - 1e-3) {
                         improved.push((to, value, sc));
                     }
