@@ -44,18 +44,31 @@ fn inverse(x: &Mat<c64>) -> Result<Mat<c64>, IntervalError> {
     Ok(y)
 }
 
-/// Refuses a β within 1e-9 (relative) of a level the scalings have at ω = ∞, where R = Φ_β(∞)
-/// is singular. Measured in the whitened frame (the eigenvalues of D_w^{-1/2} R D_w^{-1/2} + β²),
-/// since H does not change when the input is rescaled and a plain condition number of R would
-/// refuse every ill-conditioned D_w: the optimised scalings of the launcher's loops have them.
-fn check_distance_from_levels_at_infinity(dm: &Mat<c64>, s: &DgScalings, beta: f64) -> Result<(), IntervalError> {
+/// The squared levels the scalings have at ω = ∞: the eigenvalues of the whitened pencil at
+/// M(∞) = D_m, D_w^{-1/2}(D_m* D_z D_m + j(G D_m − D_m* G*))D_w^{-1/2}. The largest, if positive,
+/// is the squared level the scalings prove there; R = Φ_β(∞) is singular where β² is any of them.
+/// Constant for given scalings, so computed once per interval and not per β.
+fn levels_squared_at_infinity(sys: &StateSpace, s: &DgScalings) -> Result<Vec<f64>, IntervalError> {
     let failed = |e: String| IntervalError::Numerical(format!("levels at ω = ∞: {e}"));
+    let dm = to_complex(&sys.d);
     let (k, _) = crate::mu::upper::whitened_pencil(dm.as_ref(), s.d_w.as_ref(), s.d_z.as_ref(), s.g.as_ref())
         .map_err(|e| failed(e.to_string()))?;
-    let eig = k.self_adjoint_eigenvalues(faer::Side::Lower).map_err(|e| failed(format!("{e:?}")))?;
+    k.self_adjoint_eigenvalues(faer::Side::Lower).map_err(|e| failed(format!("{e:?}")))
+}
+
+/// The level the scalings prove at ω = ∞, from [`levels_squared_at_infinity`].
+fn level_at_infinity(levels2: &[f64]) -> f64 {
+    levels2.iter().copied().fold(0.0, f64::max).sqrt()
+}
+
+/// Refuses a β within 1e-9 (relative) of a level the scalings have at ω = ∞, where R = Φ_β(∞)
+/// is singular. Measured in the whitened frame, since H does not change when the input is
+/// rescaled and a plain condition number of R would refuse every ill-conditioned D_w: the
+/// optimised scalings of the launcher's loops have them.
+fn check_distance_from_levels_at_infinity(levels2: &[f64], beta: f64) -> Result<(), IntervalError> {
     let b2 = beta * beta;
-    let scale = eig.iter().fold(b2, |m, l| m.max(l.abs()));
-    match eig.iter().map(|l| (l - b2).abs()).fold(f64::INFINITY, f64::min) {
+    let scale = levels2.iter().fold(b2, |m, l| m.max(l.abs()));
+    match levels2.iter().map(|l| (l - b2).abs()).fold(f64::INFINITY, f64::min) {
         gap if gap >= 1e-9 * scale => Ok(()),
         gap => Err(IntervalError::SingularAtInfinity { beta, gap }),
     }
@@ -82,6 +95,18 @@ pub fn dg_crossing_frequencies(
     s: &DgScalings,
     beta: f64,
 ) -> Result<Vec<f64>, IntervalError> {
+    crossings_given_levels(sys, ev, s, beta, &levels_squared_at_infinity(sys, s)?)
+}
+
+/// [`dg_crossing_frequencies`] with the scalings' squared levels at ω = ∞ already at hand.
+fn crossings_given_levels(
+    sys: &StateSpace,
+    ev: &FrequencyEvaluator,
+    s: &DgScalings,
+    beta: f64,
+    levels2_at_infinity: &[f64],
+) -> Result<Vec<f64>, IntervalError> {
+    check_distance_from_levels_at_infinity(levels2_at_infinity, beta)?;
     let n = sys.a.nrows();
     let j = c64::new(0.0, 1.0);
     let (a, b, c, dm) = (to_complex(&sys.a), to_complex(&sys.b), to_complex(&sys.c), to_complex(&sys.d));
@@ -89,7 +114,6 @@ pub fn dg_crossing_frequencies(
     let b2 = beta * beta;
     let r = dm.adjoint() * &s.d_z * &dm + (&s.g * &dm - dm.adjoint() * &gstar) * faer::Scale(j)
         - &s.d_w * faer::Scale(c64::new(b2, 0.0));
-    check_distance_from_levels_at_infinity(&dm, s, beta)?;
     let ri = inverse(&r)?;
     let q = c.adjoint() * &s.d_z * &c;
     let sm = c.adjoint() * (&s.d_z * &dm - &gstar * faer::Scale(j));
@@ -145,17 +169,18 @@ pub fn certify_dg_interval(
     hi: f64,
     max_tries: usize,
 ) -> Result<Option<f64>, IntervalError> {
+    let levels2 = levels_squared_at_infinity(sys, s)?;
     let ends = level_at(ev, sys, s, lo)?.max(level_at(ev, sys, s, hi)?);
-    let above_infinity = ends.max(level_at(ev, sys, s, f64::INFINITY)?) * (1.0 + 1e-6) + 1e-300;
+    let above_infinity = ends.max(level_at_infinity(&levels2)) * (1.0 + 1e-6) + 1e-300;
     let from_ends = if hi.is_finite() {
-        raise_until_certified(sys, ev, s, lo, hi, ends * (1.0 + 1e-6) + 1e-300, max_tries)?
+        raise_until_certified(sys, ev, s, &levels2, (lo, hi), ends * (1.0 + 1e-6) + 1e-300, max_tries)?
     } else {
         None
     };
     if from_ends.is_some_and(|b| b <= above_infinity) {
         return Ok(from_ends);
     }
-    let from_above = raise_until_certified(sys, ev, s, lo, hi, above_infinity, max_tries)?;
+    let from_above = raise_until_certified(sys, ev, s, &levels2, (lo, hi), above_infinity, max_tries)?;
     Ok(match (from_ends, from_above) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, b) => a.or(b),
@@ -167,14 +192,14 @@ fn raise_until_certified(
     sys: &StateSpace,
     ev: &FrequencyEvaluator,
     s: &DgScalings,
-    lo: f64,
-    hi: f64,
+    levels2_at_infinity: &[f64],
+    (lo, hi): (f64, f64),
     mut beta: f64,
     max_tries: usize,
 ) -> Result<Option<f64>, IntervalError> {
     let mut slack = 1e-6;
     for _ in 0..max_tries {
-        let crossings = match dg_crossing_frequencies(sys, ev, s, beta) {
+        let crossings = match crossings_given_levels(sys, ev, s, beta, levels2_at_infinity) {
             Ok(c) => c,
             // β at (or next to) a level the scalings have at ∞: R is singular there, so step past it
             Err(IntervalError::SingularAtInfinity { .. }) if hi.is_finite() => {
@@ -253,14 +278,15 @@ pub fn dg_piece(
     }
     // R = Φ_γ(∞) need not be negative definite for a piece that ends before ∞ (see
     // certify_dg_interval); one that reaches ∞ needs it.
-    let crossings = match dg_crossing_frequencies(sys, ev, &s, gamma) {
+    let levels2 = levels_squared_at_infinity(sys, &s)?;
+    let crossings = match crossings_given_levels(sys, ev, &s, gamma, &levels2) {
         Ok(c) => c,
         // γ at a level the scalings have at ∞: no piece from these scalings at this γ
         Err(IntervalError::SingularAtInfinity { .. }) => return Ok(None),
         Err(e) => return Err(e),
     };
     let end = crossings.into_iter().filter(|&w| w > x).fold(f64::INFINITY, f64::min);
-    if !end.is_finite() && level_at(ev, sys, &s, f64::INFINITY)? >= gamma {
+    if !end.is_finite() && level_at_infinity(&levels2) >= gamma {
         return Ok(None);
     }
     for w in crate::interval::check_points(peaks, x, end) {
