@@ -1,7 +1,8 @@
 //! Forward dynamics by the articulated-body algorithm, Featherstone 2008
 //! Table 7.1 p.132 (ABA): three passes over the tree, O(n) in the number of
 //! bodies, with multi-dof joints handled by the small matrices
-//! `U = IA S` (6 × nᵢ) and `D = Sᵀ U` (nᵢ × nᵢ, inverted through its LDLᵀ factors).
+//! `U = IA S` (6 × nᵢ) and `D = Sᵀ U` (nᵢ × nᵢ, inverted through its LDLᵀ factors; plus the
+//! joint's armature on the diagonal, the modal joint's generalised masses).
 
 use super::joint::JointKind;
 use super::kinematics::outward_pass;
@@ -93,7 +94,7 @@ fn inward_and_outward(
             // beam): U is a 6-vector and D a scalar.
             let s: Vector6<f64> = ws.s[i].fixed_view::<6, 1>(0, 0).into_owned();
             let uk = ia * s;
-            let d = s.dot(&uk);
+            let d = s.dot(&uk) + body.joint.armature(0);
             if d.is_nan() || d <= 0.0 {
                 return Err(MultibodyError::SingularArticulated { body: body.name.clone(), pivot: d });
             }
@@ -133,7 +134,7 @@ fn inward_and_outward(
             // pivots, checked as `small_ldl` checks them.
             let s2: SMatrix<f64, 6, 2> = ws.s[i].fixed_view::<6, 2>(0, 0).into_owned();
             let big_u: SMatrix<f64, 6, 2> = ia * s2;
-            let d = s2.transpose() * big_u;
+            let d = s2.transpose() * big_u + Matrix2::new(body.joint.armature(0), 0.0, 0.0, body.joint.armature(1));
             let scale = d[(0, 0)].abs().max(d[(1, 1)].abs());
             let singular = |pivot: f64| MultibodyError::SingularArticulated { body: body.name.clone(), pivot };
             if d[(0, 0)].is_nan() || d[(0, 0)] <= 1e-14 * scale {
@@ -173,6 +174,7 @@ fn inward_and_outward(
             for l in 0..nd {
                 d[(k, l)] = ws.s[i].column(k).dot(&big_u.column(l));
             }
+            d[(k, k)] += body.joint.armature(k);
         }
         let d_inv = small_spd_inverse(&d, nd)
             .map_err(|pivot| MultibodyError::SingularArticulated { body: body.name.clone(), pivot })?;
@@ -386,7 +388,7 @@ mod tests {
     fn multibody_aba_matches_crba_on_random_trees() {
         let mut rng = Rng::new(7);
         let mut worst = 0.0f64;
-        let mut kinds = [0usize; 4];
+        let mut kinds = [0usize; 5];
         for t in 0..50 {
             let n = 2 + rng.below(29);
             let mut model = rng.tree(n, t % 5 != 4, true, Vector3::new(0.3, -0.2, -9.81));
@@ -402,6 +404,7 @@ mod tests {
                     crate::multibody::JointKind::Revolute { .. } => 1,
                     crate::multibody::JointKind::Universal { .. } => 2,
                     crate::multibody::JointKind::Free => 3,
+                    crate::multibody::JointKind::Modal(_) => 4,
                 }] += 1;
             }
             let mut ws = Workspace::new(&model);

@@ -44,6 +44,8 @@ pub(crate) fn crba(model: &MultibodyModel, ws: &mut Workspace) {
             for l in 0..vi.len() {
                 ws.h[(vi.start + l, col)] = ws.s[i].column(l).dot(&f);
             }
+            // the joint's armature (a modal joint's generalised masses)
+            ws.h[(col, col)] += model.body(i).joint.armature(k);
             let mut j = i;
             while let Some(p) = model.body(j).parent {
                 f = ws.x_up[j].tr_apply_force(&f);

@@ -9,11 +9,19 @@ use super::model::{MultibodyModel, Workspace};
 use super::spatial::Force;
 use super::MultibodyError;
 
-/// Kinetic energy `Σ ½ v_iᵀ I_i v_i` (body coordinates).
+/// Kinetic energy `Σ ½ v_iᵀ I_i v_i` (body coordinates) plus the joints' armature `Σ ½ m q̇²`.
 pub fn kinetic_energy(model: &MultibodyModel, ws: &mut Workspace, q: &[f64], v: &[f64]) -> Result<f64, MultibodyError> {
     model.check_call(ws, q, v, None)?;
     outward_pass(model, ws, q, v);
-    Ok((0..model.nbodies()).map(|i| 0.5 * ws.v[i].dot(&model.body(i).inertia.mul_motion(&ws.v[i]))).sum())
+    let bodies: f64 =
+        (0..model.nbodies()).map(|i| 0.5 * ws.v[i].dot(&model.body(i).inertia.mul_motion(&ws.v[i]))).sum();
+    // the joints' armature (a modal joint's generalised masses): ½ m η̇²
+    let armature: f64 = (0..model.nbodies())
+        .map(|i| {
+            model.v_range(i).enumerate().map(|(k, c)| 0.5 * model.body(i).joint.armature(k) * v[c] * v[c]).sum::<f64>()
+        })
+        .sum();
+    Ok(bodies + armature)
 }
 
 /// Potential energy: gravity `−Σ m_i g · c_i` (centres of mass in inertial
@@ -76,7 +84,8 @@ mod tests {
     use crate::multibody::testutil::Rng;
 
     /// A free-floating chain: free base and `n` bodies alternating
-    /// revolute and universal joints with undamped springs.
+    /// revolute and universal joints with undamped springs, every third a modal joint
+    /// (its modes undamped).
     fn floating_chain(rng: &mut Rng, n: usize) -> MultibodyModel {
         let mut m = MultibodyModel::new(Vector3::zeros());
         m.add_body("base", None, Joint::free(), Xform::identity(), rng.inertia()).unwrap();
@@ -86,7 +95,12 @@ mod tests {
                 damping: [0.0; 2],
                 q_rest: [rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2)],
             };
-            let j = if i % 2 == 1 {
+            let j = if i % 3 == 0 {
+                let j = rng.modal_joint(true);
+                let x_tree = Xform::from_pose(rng.rotation(), Vector3::new(0.0, 0.0, 0.6) + rng.vec3(0.2));
+                m.add_body(&format!("seg{i}"), Some(i - 1), j, x_tree, rng.inertia()).unwrap();
+                continue;
+            } else if i % 2 == 1 {
                 Joint::revolute(rng.vec3(1.0) + Vector3::z()).unwrap()
             } else {
                 Joint::universal(Vector3::x(), Vector3::y() + rng.vec3(0.3)).unwrap()

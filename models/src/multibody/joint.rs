@@ -9,6 +9,7 @@
 //! | `Revolute(axis)` | 1 | 1 | angle | angle rate |
 //! | `Universal(a1, a2)` | 2 | 2 | angles about `a1` then `a2` | their rates |
 //! | `Free` | 7 | 6 | position `p` in the parent, unit quaternion `[w, x, y, z]` | body-frame spatial velocity `[ω; v]` |
+//! | `Modal(shapes)` | n ≤ 6 | n | modal coordinates of a flexible body | their rates |
 //!
 //! The free joint's velocity is not the derivative of its position
 //! variables (nq = 7 ≠ nv = 6): `ṗ = R v`, `q̇uat = ½ quat ⊗ [0, ω]`, with
@@ -20,6 +21,21 @@
 //! Revolute and universal joints may carry a linear spring-damper per
 //! degree of freedom, `τ_passive = −k (q − q_rest) − c q̇`: a flexible
 //! structure is a chain of rigid segments joined by such joints.
+//!
+//! The modal joint is the other way to carry a flexible structure (Jain and
+//! Rodriguez's modal flexible body, in the small-deformation form): between a
+//! flexible body's reference frame (the parent, which carries the body's
+//! rigid mass and inertia) and one of its nodes (the child, where another
+//! body hangs), the node moves with the body's modes. Mode `k` with
+//! coordinate `η_k` translates the node by `d_k η_k` and turns it by
+//! `θy_k η_k` about the joint frame's Y axis and `θz_k η_k` about Z; the
+//! turn is composed as the universal joint's, `R = R_y(Σ θy η) R_z(Σ θz η)`,
+//! so that `X_J(q)`, `S(q)` and `c_J` are exact derivatives of one another
+//! (a holonomic joint: the energy and momentum of a tree with modal joints are
+//! conserved). Each mode carries its generalised mass `m_k` (the joint's
+//! armature: kinetic energy `½ m_k η̇_k²`, no momentum, which is the mean-axis
+//! property of free-free modes: `∫ ρ φ = 0`, `∫ ρ (r × φ) = 0`), stiffness
+//! `m_k ω_k²` and damping `2 ζ_k m_k ω_k`.
 
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector3};
 
@@ -27,6 +43,9 @@ use super::spatial::{axis_angle, skew, Motion, Xform};
 use super::MultibodyError;
 
 /// The kinematic type of a joint.
+// The modal variant holds its shapes inline (about 400 bytes): one joint per body, and
+// `Joint` stays `Copy` for the simulator's per-step updates of rest angles and modes.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum JointKind {
     /// Rigid attachment, no degree of freedom.
@@ -39,6 +58,50 @@ pub enum JointKind {
     Universal { axis1: Vector3<f64>, axis2: Vector3<f64> },
     /// Six degrees of freedom: `q = [p; quat]`, `v = [ω; v]` in child axes.
     Free,
+    /// The modes of a flexible body seen at one node (module doc).
+    Modal(ModalShapes),
+}
+
+/// The modes of a flexible body at one node, for [`JointKind::Modal`]: per mode (entries
+/// beyond `n` unused) the node's turn about the joint frame's Y and Z axes (rad per unit
+/// coordinate), its translation (joint frame, m per unit coordinate), and the mode's
+/// generalised mass, stiffness and damping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModalShapes {
+    pub n: usize,
+    pub turn_y: [f64; 6],
+    pub turn_z: [f64; 6],
+    pub translation: [Vector3<f64>; 6],
+    pub mass: [f64; 6],
+    pub stiffness: [f64; 6],
+    pub damping: [f64; 6],
+}
+
+impl Default for ModalShapes {
+    fn default() -> Self {
+        Self {
+            n: 0,
+            turn_y: [0.0; 6],
+            turn_z: [0.0; 6],
+            translation: [Vector3::zeros(); 6],
+            mass: [0.0; 6],
+            stiffness: [0.0; 6],
+            damping: [0.0; 6],
+        }
+    }
+}
+
+impl ModalShapes {
+    /// The node's turns (about Y, about Z) and translation at modal coordinates `q`.
+    fn deformation(&self, q: &[f64]) -> (f64, f64, Vector3<f64>) {
+        let (mut ty, mut tz, mut d) = (0.0, 0.0, Vector3::zeros());
+        for (k, qk) in q.iter().enumerate().take(self.n) {
+            ty += self.turn_y[k] * qk;
+            tz += self.turn_z[k] * qk;
+            d += self.translation[k] * *qk;
+        }
+        (ty, tz, d)
+    }
 }
 
 /// A linear spring-damper on each degree of freedom of a revolute or
@@ -84,6 +147,41 @@ impl Joint {
         Self { kind: JointKind::Free, spring: None }
     }
 
+    /// A modal joint (module doc): 1 to 6 modes, every value finite, masses > 0, stiffness
+    /// and damping ≥ 0.
+    pub fn modal(shapes: ModalShapes) -> Result<Self, MultibodyError> {
+        let n = shapes.n;
+        if !(1..=6).contains(&n) {
+            return Err(MultibodyError::BadJoint { problem: format!("a modal joint carries 1 to 6 modes, not {n}") });
+        }
+        for k in 0..n {
+            let values = [shapes.turn_y[k], shapes.turn_z[k], shapes.mass[k], shapes.stiffness[k], shapes.damping[k]];
+            let finite = values.iter().chain(shapes.translation[k].iter()).all(|x| x.is_finite());
+            if !finite || shapes.mass[k] <= 0.0 || shapes.stiffness[k] < 0.0 || shapes.damping[k] < 0.0 {
+                return Err(MultibodyError::BadJoint {
+                    problem: format!(
+                        "modal joint, mode {}: values must be finite, the mass > 0 and k, c ≥ 0 (mass {}, stiffness {}, damping {})",
+                        k + 1,
+                        shapes.mass[k],
+                        shapes.stiffness[k],
+                        shapes.damping[k]
+                    ),
+                });
+            }
+        }
+        Ok(Self { kind: JointKind::Modal(shapes), spring: None })
+    }
+
+    /// The joint's armature: the generalised mass of each dof of a modal joint, 0 otherwise
+    /// (`D = Sᵀ IA S + diag(armature)` in ABA, `H_ii += armature` in CRBA).
+    #[inline]
+    pub fn armature(&self, k: usize) -> f64 {
+        match &self.kind {
+            JointKind::Modal(m) => m.mass[k],
+            _ => 0.0,
+        }
+    }
+
     /// Attach a spring-damper (revolute and universal joints only; a
     /// revolute joint reads entry 0). Stiffness and damping must be ≥ 0.
     pub fn with_spring(mut self, spring: SpringDamper) -> Result<Self, MultibodyError> {
@@ -109,6 +207,7 @@ impl Joint {
             JointKind::Revolute { .. } => 1,
             JointKind::Universal { .. } => 2,
             JointKind::Free => 7,
+            JointKind::Modal(m) => m.n,
         }
     }
 
@@ -171,6 +270,34 @@ impl Joint {
                 *x_j = Xform::from_pose(rot, Vector3::new(q[0], q[1], q[2]));
                 *s = Matrix6::identity();
                 *c_j = Motion::zeros();
+            }
+            JointKind::Modal(m) => {
+                // The universal joint's turn (axes Y then Z) after the translation d(q):
+                // ω_rel = R_zᵀ y θ̇y + z θ̇z, and the node origin moves with Rᵀ ḋ in child axes.
+                let (ty, tz, d) = m.deformation(q);
+                let (y, z) = (Vector3::y(), Vector3::z());
+                let rz = axis_angle(&z, tz);
+                let r = axis_angle(&y, ty) * rz;
+                *x_j = Xform::from_pose(r, d);
+                let y_child = rz.transpose() * y;
+                let (mut w_rel, mut d_dot) = (Vector3::zeros(), Vector3::zeros());
+                let (mut ty_dot, mut tz_dot) = (0.0, 0.0);
+                for k in 0..m.n {
+                    let ang = y_child * m.turn_y[k] + z * m.turn_z[k];
+                    let lin = r.transpose() * m.translation[k];
+                    for row in 0..3 {
+                        s[(row, k)] = ang[row];
+                        s[(row + 3, k)] = lin[row];
+                    }
+                    w_rel += ang * qd[k];
+                    d_dot += m.translation[k] * qd[k];
+                    ty_dot += m.turn_y[k] * qd[k];
+                    tz_dot += m.turn_z[k] * qd[k];
+                }
+                // S̊ q̇: the universal joint's θ̇y θ̇z (R_zᵀ y) × z, and d/dt (Rᵀ) ḋ = −ω_rel × Rᵀ ḋ.
+                let w = y_child.cross(&z) * (ty_dot * tz_dot);
+                let l = -w_rel.cross(&(r.transpose() * d_dot));
+                *c_j = Motion::new(w[0], w[1], w[2], l[0], l[1], l[2]);
             }
         }
     }
@@ -244,9 +371,15 @@ impl Joint {
         }
     }
 
-    /// Add `sign · τ_passive`, `τ_passive = −k (q − q_rest) − c q̇`, to `tau`.
+    /// Add `sign · τ_passive`, `τ_passive = −k (q − q_rest) − c q̇`, to `tau` (a modal joint's
+    /// modes rest at 0).
     #[inline]
     pub fn add_passive(&self, q: &[f64], qd: &[f64], sign: f64, tau: &mut [f64]) {
+        if let JointKind::Modal(m) = &self.kind {
+            for k in 0..m.n {
+                tau[k] -= sign * (m.stiffness[k] * q[k] + m.damping[k] * qd[k]);
+            }
+        }
         if let Some(sp) = &self.spring {
             for k in 0..q.len() {
                 tau[k] -= sign * (sp.stiffness[k] * (q[k] - sp.q_rest[k]) + sp.damping[k] * qd[k]);
@@ -256,6 +389,9 @@ impl Joint {
 
     /// The spring potential `½ k (q − q_rest)²` summed over the dof.
     pub fn spring_energy(&self, q: &[f64]) -> f64 {
+        if let JointKind::Modal(m) = &self.kind {
+            return (0..m.n).map(|k| 0.5 * m.stiffness[k] * q[k] * q[k]).sum();
+        }
         match &self.spring {
             Some(sp) => (0..q.len()).map(|k| 0.5 * sp.stiffness[k] * (q[k] - sp.q_rest[k]).powi(2)).sum(),
             None => 0.0,
@@ -319,6 +455,8 @@ mod tests {
             Joint::revolute(rng.vec3(1.0)).unwrap(),
             Joint::universal(Vector3::new(1.0, 0.2, 0.0), Vector3::new(0.1, 1.0, 0.3)).unwrap(),
             Joint::free(),
+            Rng::new(5).modal_joint(true),
+            modal_joint_with(6),
         ];
         for j in &joints {
             for _ in 0..5 {
@@ -349,24 +487,64 @@ mod tests {
         }
     }
 
-    #[test]
-    fn multibody_joint_universal_bias_is_subspace_derivative() {
-        // c_J = S̊ q̇: compare with a central difference of S(q(t)) q̇.
-        let j = Joint::universal(Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.3, 0.0)).unwrap();
-        let (q, v) = ([0.4, -0.7], [1.3, -0.8]);
+    /// A modal joint of `n` modes, each turning about both axes and translating.
+    fn modal_joint_with(n: usize) -> Joint {
+        let mut rng = Rng::new(11);
+        let mut m = ModalShapes { n, ..Default::default() };
+        for k in 0..n {
+            m.turn_y[k] = rng.uniform(-1.0, 1.0);
+            m.turn_z[k] = rng.uniform(-1.0, 1.0);
+            m.translation[k] = rng.vec3(1.0);
+            m.mass[k] = 1.0;
+        }
+        Joint::modal(m).unwrap()
+    }
+
+    /// `c_J = S̊ q̇` against a central difference of `S(q(t)) q̇`.
+    fn check_bias_is_subspace_derivative(j: &Joint, q: &[f64], v: &[f64]) {
         let h = 1e-6;
+        let step = |sign: f64| q.iter().zip(v).map(|(q, v)| q + sign * h * v).collect::<Vec<f64>>();
         let mut sp = Matrix6::zeros();
         let mut sm = Matrix6::zeros();
         let mut c = Motion::zeros();
         let mut x = Xform::identity();
-        j.kinematics(&[q[0] + h * v[0], q[1] + h * v[1]], &v, &mut x, &mut sp, &mut c);
-        j.kinematics(&[q[0] - h * v[0], q[1] - h * v[1]], &v, &mut x, &mut sm, &mut c);
+        j.kinematics(&step(1.0), v, &mut x, &mut sp, &mut c);
+        j.kinematics(&step(-1.0), v, &mut x, &mut sm, &mut c);
         let sdot = (sp - sm) / (2.0 * h);
         let mut s = Matrix6::zeros();
-        j.kinematics(&q, &v, &mut x, &mut s, &mut c);
-        let num = sdot.column(0) * v[0] + sdot.column(1) * v[1];
-        assert!((num - c).norm() < 1e-8, "numeric {num:?} vs c_J {c:?}");
+        j.kinematics(q, v, &mut x, &mut s, &mut c);
+        let num: Motion = (0..v.len()).map(|k| sdot.column(k) * v[k]).sum();
+        assert!((num - c).norm() < 1e-8, "{:?}: numeric {num:?} vs c_J {c:?}", j.kind);
         assert!(c.norm() > 0.1, "the test must exercise a non-zero c_J");
+    }
+
+    #[test]
+    fn multibody_joint_universal_bias_is_subspace_derivative() {
+        let j = Joint::universal(Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.3, 0.0)).unwrap();
+        check_bias_is_subspace_derivative(&j, &[0.4, -0.7], &[1.3, -0.8]);
+    }
+
+    #[test]
+    fn multibody_joint_modal_bias_is_subspace_derivative() {
+        // both parts of c_J: the turn's θ̇y θ̇z term and the translation's −ω_rel × Rᵀ ḋ
+        let j = modal_joint_with(3);
+        check_bias_is_subspace_derivative(&j, &[0.4, -0.7, 0.2], &[1.3, -0.8, 0.6]);
+    }
+
+    #[test]
+    fn multibody_joint_modal_rejects_bad_shapes() {
+        let ok = ModalShapes { n: 1, mass: [1.0; 6], ..Default::default() };
+        assert!(Joint::modal(ok).is_ok());
+        for (bad, says) in [
+            (ModalShapes { n: 0, ..ok }, "1 to 6 modes, not 0"),
+            (ModalShapes { n: 7, ..ok }, "1 to 6 modes, not 7"),
+            (ModalShapes { mass: [0.0; 6], ..ok }, "mode 1"),
+            (ModalShapes { stiffness: [-1.0; 6], ..ok }, "stiffness -1"),
+            (ModalShapes { turn_y: [f64::NAN; 6], ..ok }, "finite"),
+        ] {
+            let e = Joint::modal(bad).unwrap_err().to_string();
+            assert!(e.contains(says), "{e}");
+        }
     }
 
     #[test]

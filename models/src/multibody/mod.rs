@@ -41,7 +41,7 @@ pub use aba::{aba, aba_after_kinematics};
 pub use crba::{forward_dynamics_crba, mass_matrix};
 pub use energy::{center_of_mass, kinetic_energy, potential_energy, spatial_momentum};
 pub use integrate::{Dopri5, Dopri5Settings, Dopri5Stats, FnSystem, IntegrateError, OdeSystem, Rk4};
-pub use joint::{Joint, JointKind, SpringDamper};
+pub use joint::{Joint, JointKind, ModalShapes, SpringDamper};
 pub use kinematics::{force_at_point, forward_kinematics};
 pub use model::{Body, MultibodyModel, Workspace};
 pub use rnea::{bias_forces, inverse_dynamics};

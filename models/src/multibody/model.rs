@@ -227,7 +227,7 @@ impl MultibodyModel {
     }
 
     /// The passive joint forces `τ_passive = −k (q − q_rest) − c q̇` of all
-    /// spring-damper joints, written into `tau` (zero elsewhere).
+    /// spring-damper and modal joints, written into `tau` (zero elsewhere).
     pub fn passive_forces(&self, q: &[f64], v: &[f64], tau: &mut [f64]) {
         tau.fill(0.0);
         self.add_passive(q, v, 1.0, tau);
@@ -237,7 +237,7 @@ impl MultibodyModel {
     #[inline]
     pub(crate) fn add_passive(&self, q: &[f64], v: &[f64], sign: f64, tau: &mut [f64]) {
         for (i, b) in self.bodies.iter().enumerate() {
-            if b.joint.spring.is_some() {
+            if b.joint.spring.is_some() || matches!(b.joint.kind, super::joint::JointKind::Modal(_)) {
                 let vr = self.v_range(i);
                 b.joint.add_passive(&q[self.q_range(i)], &v[vr.clone()], sign, &mut tau[vr]);
             }

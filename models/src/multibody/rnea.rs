@@ -82,8 +82,14 @@ pub(crate) fn rnea(
     for i in (0..model.nbodies()).rev() {
         let b = model.body(i);
         let vr = model.v_range(i);
-        for (k, t) in tau[vr].iter_mut().enumerate() {
+        for (k, t) in tau[vr.clone()].iter_mut().enumerate() {
             *t = ws.s[i].column(k).dot(&ws.f[i]);
+        }
+        if let Some(qdd) = qdd {
+            // the joint's armature (a modal joint's generalised masses)
+            for (k, t) in tau[vr.clone()].iter_mut().enumerate() {
+                *t += b.joint.armature(k) * qdd[vr.start + k];
+            }
         }
         if let Some(p) = b.parent {
             let fp = ws.x_up[i].tr_apply_force(&ws.f[i]);

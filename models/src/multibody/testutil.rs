@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 
-use super::joint::{Joint, SpringDamper};
+use super::joint::{Joint, ModalShapes, SpringDamper};
 use super::model::MultibodyModel;
 use super::spatial::{RigidInertia, Xform};
 
@@ -60,10 +60,25 @@ impl Rng {
         RigidInertia::new(m, self.vec3(0.5), i_c)
     }
 
-    /// A random joint: revolute, universal or (rarely) fixed; springs on
+    /// A random modal joint of 1 to 6 modes: turns, translations and masses of order 1,
+    /// stiffness in [1, 50] when `springs` (else 0), no damping.
+    pub fn modal_joint(&mut self, springs: bool) -> Joint {
+        let mut m = ModalShapes { n: 1 + self.below(6), ..Default::default() };
+        for k in 0..m.n {
+            m.turn_y[k] = self.uniform(-1.0, 1.0);
+            m.turn_z[k] = self.uniform(-1.0, 1.0);
+            m.translation[k] = self.vec3(0.5);
+            m.mass[k] = self.uniform(0.1, 2.0);
+            m.stiffness[k] = if springs { self.uniform(1.0, 50.0) } else { 0.0 };
+        }
+        Joint::modal(m).unwrap()
+    }
+
+    /// A random joint: revolute, universal, modal or (rarely) fixed; springs on
     /// some of them when `springs`.
     pub fn joint(&mut self, springs: bool) -> Joint {
-        let j = match self.below(7) {
+        let j = match self.below(8) {
+            7 => return self.modal_joint(springs),
             0..=3 => Joint::revolute(self.vec3(1.0) + Vector3::new(0.0, 0.0, 0.1)).unwrap(),
             4 | 5 => {
                 let a1 = self.vec3(1.0) + Vector3::new(0.1, 0.0, 0.0);

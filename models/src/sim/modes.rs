@@ -37,6 +37,12 @@ fn linearised_chain(launcher: &Launcher) -> Result<LinearisedChain, SimError> {
                 c[(col, col)] = s.damping[d];
             }
         }
+        if let JointKind::Modal(m) = body.joint.kind {
+            for (d, col) in model.v_range(i).enumerate() {
+                k[(col, col)] = m.stiffness[d];
+                c[(col, col)] = m.damping[d];
+            }
+        }
     }
     Ok(LinearisedChain { h, k, c })
 }
