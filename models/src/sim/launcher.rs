@@ -19,6 +19,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::modal::{GridPoint, ModalTable, StationShapes};
 use super::segments::{
     discretise, segment_moments, segments_from_moments, RotaryInertia, SegmentChain, SegmentMoments,
 };
@@ -37,11 +38,25 @@ pub enum NozzleMount {
     Gimbal { omega_rad_s: f64, damping_ratio: f64 },
 }
 
+/// How the launcher's flexible body is carried.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Structure {
+    /// A chain of `segments` rigid segments on spring-damper joints ([`super::segments`]).
+    #[default]
+    SegmentChain,
+    /// One reference body and its beam modes, interpolated in flight time ([`super::modal`]):
+    /// the nozzle hangs on a node that moves with the modes; `segments` is then the number of
+    /// intervals of the aerodynamic load quadrature.
+    Modal { modes_per_plane: usize },
+}
+
 /// Structural options of the simulator's launcher.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LauncherConfig {
-    /// Number of rigid segments of the flexible body (1 = rigid launcher).
+    /// Number of rigid segments of the flexible body (1 = rigid launcher); with
+    /// [`Structure::Modal`], the intervals of the load quadrature.
     pub segments: usize,
+    pub structure: Structure,
     pub rotary_inertia: RotaryInertia,
     pub nozzle: NozzleMount,
     /// Scale on every bending frequency (stiffness scaled by its square).
@@ -54,6 +69,7 @@ impl Default for LauncherConfig {
     fn default() -> Self {
         Self {
             segments: 20,
+            structure: Structure::SegmentChain,
             rotary_inertia: RotaryInertia::FromRollInertia,
             nozzle: NozzleMount::Gimbal { omega_rad_s: 2.0 * std::f64::consts::PI * 15.0, damping_ratio: 0.5 },
             bending_frequency_scale: 1.0,
@@ -85,10 +101,34 @@ pub struct Launcher {
     pub beta_s: f64,
     /// Coefficients of the stiffness calibration profile (`modes::calibrate_stiffness`).
     pub stiffness_profile: [f64; 3],
+    /// The modal flexible body, with [`Structure::Modal`].
+    pub modal: Option<ModalBody>,
     /// The segments' mass moments with no propellant and with all of it: the moments at any
     /// flight time are their blend by the propellant fill ([`Self::update_mass`]).
     moments_dry: Vec<SegmentMoments>,
     moments_full: Vec<SegmentMoments>,
+}
+
+/// The modal flexible body of [`Structure::Modal`]: its modes, the node body that carries the
+/// nozzle, and the shapes at the pivot and the IMU.
+#[derive(Debug, Clone)]
+pub struct ModalBody {
+    pub table: ModalTable,
+    /// Body index of the pivot node (massless, on the modal joint from the launcher).
+    pub node: usize,
+    pub pivot: StationShapes,
+    pub imu: StationShapes,
+    /// The grid point of the modes in the model now.
+    pub at: GridPoint,
+}
+
+/// The beam's point mass that is the nozzle: the one within 2 m aft of the pivot.
+pub fn nozzle_point_mass(vehicle: &Vehicle, beam: &crate::beam::Beam) -> Result<usize, SimError> {
+    let pivot = vehicle.geometry.pivot_station_m;
+    beam.point_masses
+        .iter()
+        .position(|p| (p.eta_m - pivot).abs() < 2.0 && p.eta_m >= pivot)
+        .ok_or_else(|| SimError::Config("no nozzle point mass aft of the pivot in the beam data".into()))
 }
 
 /// The segment holding station `eta_m`.
@@ -118,22 +158,23 @@ impl Launcher {
         if config.segments == 0 || config.segments > 400 {
             return Err(SimError::Config(format!("segments = {} (1 to 400)", config.segments)));
         }
-        let mut beam = beam_at(vehicle, t_s).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
-        let nozzle_k = beam.point_masses.iter().position(|p| {
-            (p.eta_m - vehicle.geometry.pivot_station_m).abs() < 2.0 && p.eta_m >= vehicle.geometry.pivot_station_m
-        });
-        let (nozzle_mass_kg, nozzle_cg_aft_of_pivot_m, nozzle_pitch_inertia_kg_m2) = match nozzle_k {
-            Some(k) => {
-                let p = beam.point_masses[k];
-                (p.mass_kg, p.eta_m - vehicle.geometry.pivot_station_m, p.pitch_inertia_kg_m2)
-            }
-            None => return Err(SimError::Config("no nozzle point mass aft of the pivot in the beam data".into())),
+        // the modal body is one reference segment; `segments` then cuts only the load quadrature
+        let n_bodies = match config.structure {
+            Structure::SegmentChain => config.segments,
+            Structure::Modal { .. } => 1,
         };
+        let mut beam = beam_at(vehicle, t_s).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
+        let nozzle_k = nozzle_point_mass(vehicle, &beam)?;
+        let (nozzle_mass_kg, nozzle_cg_aft_of_pivot_m, nozzle_pitch_inertia_kg_m2) = {
+            let p = beam.point_masses[nozzle_k];
+            (p.mass_kg, p.eta_m - vehicle.geometry.pivot_station_m, p.pitch_inertia_kg_m2)
+        };
+        let nozzle_k = Some(nozzle_k);
         let mp = vehicle.mass_properties(t_s);
         let nozzle_roll = nozzle_pitch_inertia_kg_m2;
         let roll_total = (mp.ixx_kg_m2 - nozzle_roll).max(0.0);
         let mut chain =
-            discretise(&beam, config.segments, &[nozzle_k.unwrap_or(usize::MAX)], roll_total, config.rotary_inertia);
+            discretise(&beam, n_bodies, &[nozzle_k.unwrap_or(usize::MAX)], roll_total, config.rotary_inertia);
         beam.point_masses.clear();
         let s2 = config.bending_frequency_scale.powi(2);
         chain.joint_stiffness_n_m_rad.iter_mut().for_each(|k| *k *= s2);
@@ -164,6 +205,29 @@ impl Launcher {
         let pivot_station = vehicle.geometry.pivot_station_m;
         let pivot_segment = segment_of(&chain, pivot_station);
         let pivot_in_segment_m = Vector3::new(chain.segments[pivot_segment].start_m - pivot_station, 0.0, 0.0);
+        let imu_station = vehicle.geometry.imu_station_m;
+        let modal = match config.structure {
+            Structure::SegmentChain => None,
+            Structure::Modal { modes_per_plane } => {
+                let table = ModalTable::build(vehicle, modes_per_plane, nozzle_k.unwrap_or(usize::MAX))?;
+                let (pivot, imu) = (table.station(pivot_station), table.station(imu_station));
+                let at = table.locate(t_s);
+                let shapes =
+                    table.joint_shapes(&pivot, at, config.bending_frequency_scale, config.bending_damping_scale);
+                let node = model.add_body(
+                    "pivot_node",
+                    Some(pivot_segment),
+                    Joint::modal(shapes)?,
+                    Xform::translation(pivot_in_segment_m),
+                    RigidInertia::new(0.0, Vector3::zeros(), Matrix3::zeros()),
+                )?;
+                Some(ModalBody { table, node, pivot, imu, at })
+            }
+        };
+        let (nozzle_parent, nozzle_x_tree) = match &modal {
+            Some(m) => (m.node, Xform::identity()),
+            None => (pivot_segment, Xform::translation(pivot_in_segment_m)),
+        };
         let nozzle_inertia = RigidInertia::new(
             nozzle_mass_kg,
             Vector3::new(-nozzle_cg_aft_of_pivot_m, 0.0, 0.0),
@@ -182,20 +246,11 @@ impl Launcher {
                 })?
             }
         };
-        let nozzle = model.add_body(
-            "nozzle",
-            Some(pivot_segment),
-            joint,
-            Xform::translation(pivot_in_segment_m),
-            nozzle_inertia,
-        )?;
+        let nozzle = model.add_body("nozzle", Some(nozzle_parent), joint, nozzle_x_tree, nozzle_inertia)?;
         let no_beam = || SimError::Config("the vehicle has no beam data".into());
         let exclude = [nozzle_k.unwrap_or(usize::MAX)];
-        let moments_dry =
-            segment_moments(&beam_with_fill(vehicle, 0.0).ok_or_else(no_beam)?, config.segments, &exclude);
-        let moments_full =
-            segment_moments(&beam_with_fill(vehicle, 1.0).ok_or_else(no_beam)?, config.segments, &exclude);
-        let imu_station = vehicle.geometry.imu_station_m;
+        let moments_dry = segment_moments(&beam_with_fill(vehicle, 0.0).ok_or_else(no_beam)?, n_bodies, &exclude);
+        let moments_full = segment_moments(&beam_with_fill(vehicle, 1.0).ok_or_else(no_beam)?, n_bodies, &exclude);
         let imu_segment = segment_of(&chain, imu_station);
         let imu_in_segment_m = Vector3::new(chain.segments[imu_segment].start_m - imu_station, 0.0, 0.0);
         Ok(Self {
@@ -212,13 +267,15 @@ impl Launcher {
             nozzle_pitch_inertia_kg_m2,
             beta_s,
             stiffness_profile: [0.0; 3],
+            modal,
             moments_dry,
             moments_full,
         })
     }
 
     /// Update the segment masses to flight time `t_s` (propellant burn; the
-    /// segment cuts, stiffnesses and damping stay those of the build). The
+    /// segment cuts, stiffnesses and damping stay those of the build), and the modal body's
+    /// modes to those of `t_s`. The
     /// moments are blended from the dry and full ones by the propellant fill,
     /// exact because they are linear in the line mass (the same segments as
     /// cutting `beam_at(t_s)` again, to rounding: see the tests).
@@ -234,6 +291,12 @@ impl Launcher {
             self.model.set_inertia(i, segment_inertia(s))?;
         }
         self.chain.segments = segments;
+        if let Some(m) = self.modal.as_mut() {
+            m.at = m.table.locate(t_s);
+            let (fs, ds) = (self.config.bending_frequency_scale, self.config.bending_damping_scale);
+            let shapes = m.table.joint_shapes(&m.pivot, m.at, fs, ds);
+            self.model.set_joint(m.node, Joint::modal(shapes)?)?;
+        }
         Ok(())
     }
 
@@ -253,7 +316,13 @@ impl Launcher {
     /// here. Returns the largest remaining relative error. One segment (the
     /// rigid launcher) is left as it is; 2 or 3 carry fewer than three bending
     /// modes per plane and are refused.
+    ///
+    /// The modal body takes its frequencies from the beam's own modes and has nothing to
+    /// calibrate (0 returned; its match to the data file is measured in the tests).
     pub fn calibrate(&mut self, vehicle: &Vehicle, t_s: f64) -> Result<f64, SimError> {
+        if self.modal.is_some() {
+            return Ok(0.0);
+        }
         match self.config.segments {
             1 => return Ok(0.0),
             n @ 2..=3 => {

@@ -7,12 +7,13 @@
 pub mod environment;
 pub mod flight;
 pub mod launcher;
+pub mod modal;
 pub mod modes;
 pub mod segments;
 
 pub use environment::{Environment, Gust};
 pub use flight::{Flight, FlightOutputs, ImuReading};
-pub use launcher::{Launcher, LauncherConfig, NozzleMount};
+pub use launcher::{Launcher, LauncherConfig, NozzleMount, Structure};
 pub use segments::RotaryInertia;
 
 /// Errors of the simulator's vehicle part.

@@ -384,3 +384,28 @@ fn sim_coarse_chains_calibrate_or_fail_loudly() {
     println!("refused: {failed:?}");
     assert!(failed.len() <= 1, "{failed:?}");
 }
+
+/// The modal launcher (three modes per plane of the beam without the nozzle, the nozzle put back
+/// as its own body on the node at the pivot, locked there as the beam carries it) against the
+/// data file's beam modes at T = 5, 55 and 95 s: within 2 %. The frequencies come from the
+/// multibody engine's linearisation (CRBA at the undeformed state, the modal joint's stiffness),
+/// not from the table, so the nozzle's coupling through the node and the truncation to three
+/// modes are both in what is measured. T = 55 s lies between two analyses of the table
+/// (50 and 55 are grid times, so 57.5 s is also checked, against the beam's modes there).
+#[test]
+fn sim_modal_launcher_frequencies_match_the_beam_within_2_percent() {
+    use super::launcher::Structure;
+    let v = Vehicle::embedded().unwrap();
+    for rotary in [RotaryInertia::FromRollInertia, RotaryInertia::EulerBernoulli] {
+        for &t in &[5.0, 55.0, 57.5, 95.0] {
+            let beam: Vec<f64> = bending_modes(&v, t).unwrap().iter().map(|m| m.omega_rad_s).collect();
+            let cfg = LauncherConfig { structure: Structure::Modal { modes_per_plane: 3 }, ..config(10, rotary) };
+            let l = Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap();
+            assert_eq!(l.model.nbodies(), 3, "launcher, pivot node, nozzle");
+            let sim = bending_frequencies_rad_s(&l, 3).unwrap();
+            let err: Vec<f64> = sim.iter().zip(&beam).map(|(s, b)| (s - b) / b).collect();
+            println!("modal {rotary:?} T={t}: beam {beam:.3?} sim {sim:.3?} rel {err:.4?}");
+            assert!(err.iter().all(|e| e.abs() < 0.02), "T = {t}: {err:?}");
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! The launcher's flexible body as modes (the simulator issue's second
+//! option): the free-free bending modes of the data file's beam with the
+//! nozzle taken out (the simulator carries the nozzle as its own body, on
+//! its gimbal), computed on a grid of flight times and interpolated
+//! linearly between them.
+//!
+//! * The reference body is the rigid launcher (one segment of
+//!   [`super::segments`]: the beam's mass, centre of mass and inertia less
+//!   the nozzle's). Free-free modes are orthogonal to its rigid motions
+//!   (`∫ m φ = 0`, `∫ m η φ + Σ J_p φ'_p = 0`): in these mean axes the modes
+//!   and the rigid motion share no inertia to first order, which is what
+//!   [`crate::multibody::JointKind::Modal`] assumes.
+//! * The same modes serve the pitch plane (deflection along Z_B, section turn
+//!   `θy = dw/dη` about Y_B) and the yaw plane (deflection along Y_B, turn
+//!   `θz = −dw/dη` about Z_B), η from the nose, aft: the dofs are
+//!   `[pitch 1..n, yaw 1..n]`.
+//! * Normalisation as [`crate::beam::BendingMode`] (max |φ| = 1, so a modal
+//!   coordinate is a deflection in metres), generalised mass `m_k`,
+//!   stiffness `m_k ω_k²`, damping `2 ζ_k m_k ω_k` with ζ of the data file.
+//! * Each mode's sign is kept continuous over the grid (a mode whose nodal
+//!   shape turns against the previous time's is flipped) so that the
+//!   interpolation between two times does not cancel it.
+
+use super::SimError;
+use crate::beam::BendingMode;
+use crate::flex::beam_at;
+use crate::multibody::ModalShapes;
+use crate::vehicle::{FlexSource, Vehicle};
+use nalgebra::Vector3;
+
+/// The most modes per plane a modal body carries (a modal joint has at most six dofs).
+pub const MAX_MODES_PER_PLANE: usize = 3;
+
+/// Flight time between two modal analyses of the beam, s.
+pub const GRID_STEP_S: f64 = 5.0;
+
+/// The modes of the beam without the nozzle on a grid of flight times.
+#[derive(Debug, Clone)]
+pub struct ModalTable {
+    pub modes_per_plane: usize,
+    pub times_s: Vec<f64>,
+    /// Per grid time and mode: ω (rad/s) and the generalised mass (kg).
+    pub omega_rad_s: Vec<[f64; MAX_MODES_PER_PLANE]>,
+    pub mass_kg: Vec<[f64; MAX_MODES_PER_PLANE]>,
+    /// The data file's damping ratio of each mode.
+    pub damping_ratio: [f64; MAX_MODES_PER_PLANE],
+    modes: Vec<Vec<BendingMode>>,
+    /// +1 or −1 per grid time and mode (sign continuity).
+    signs: Vec<[f64; MAX_MODES_PER_PLANE]>,
+}
+
+/// A mode's shape and slope at one station on every grid time.
+#[derive(Debug, Clone, Default)]
+pub struct StationShapes {
+    /// Per grid time, per mode: φ and dφ/dη (1/m).
+    phi: Vec<[f64; MAX_MODES_PER_PLANE]>,
+    dphi: Vec<[f64; MAX_MODES_PER_PLANE]>,
+}
+
+/// Where a flight time falls in the grid: the interval and the weight of its end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridPoint {
+    pub i: usize,
+    pub w: f64,
+}
+
+impl StationShapes {
+    /// φ and dφ/dη of every mode at `at`.
+    pub fn at(&self, at: GridPoint) -> ([f64; MAX_MODES_PER_PLANE], [f64; MAX_MODES_PER_PLANE]) {
+        (lerp(&self.phi, at), lerp(&self.dphi, at))
+    }
+}
+
+fn lerp(v: &[[f64; MAX_MODES_PER_PLANE]], at: GridPoint) -> [f64; MAX_MODES_PER_PLANE] {
+    let (a, b) = (v[at.i], v[(at.i + 1).min(v.len() - 1)]);
+    std::array::from_fn(|k| a[k] + at.w * (b[k] - a[k]))
+}
+
+impl ModalTable {
+    /// The first `modes_per_plane` modes of the beam less its point mass `nozzle_k`, every
+    /// [`GRID_STEP_S`] over the vehicle's time range (its ends included).
+    pub fn build(vehicle: &Vehicle, modes_per_plane: usize, nozzle_k: usize) -> Result<Self, SimError> {
+        if !(1..=MAX_MODES_PER_PLANE).contains(&modes_per_plane) {
+            return Err(SimError::Config(format!(
+                "modal launcher: {modes_per_plane} modes per plane (1 to {MAX_MODES_PER_PLANE})"
+            )));
+        }
+        let flex = &vehicle.flexibility;
+        let FlexSource::Beam { elements, .. } = &flex.source else {
+            return Err(SimError::Config("the modal launcher needs the vehicle's beam data".into()));
+        };
+        if flex.damping_ratio.len() < modes_per_plane {
+            return Err(SimError::Config(format!(
+                "modal launcher: {modes_per_plane} modes per plane, the data file gives damping for {}",
+                flex.damping_ratio.len()
+            )));
+        }
+        let (t0, t1) = vehicle.time_range_s();
+        let n_steps = ((t1 - t0) / GRID_STEP_S).ceil().max(1.0) as usize;
+        let times_s: Vec<f64> = (0..=n_steps).map(|i| (t0 + i as f64 * GRID_STEP_S).min(t1)).collect();
+        let mut table = Self {
+            modes_per_plane,
+            times_s: Vec::new(),
+            omega_rad_s: Vec::new(),
+            mass_kg: Vec::new(),
+            damping_ratio: std::array::from_fn(|k| flex.damping_ratio.get(k).copied().unwrap_or(0.0)),
+            modes: Vec::new(),
+            signs: Vec::new(),
+        };
+        for &t in &times_s {
+            let mut beam =
+                beam_at(vehicle, t).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
+            if nozzle_k < beam.point_masses.len() {
+                beam.point_masses.remove(nozzle_k);
+            }
+            let modes = beam.bending_modes(modes_per_plane, *elements).map_err(|e| {
+                SimError::Config(format!("modal launcher: the beam's modes at {t} s without the nozzle: {e}"))
+            })?;
+            let mut signs = [1.0; MAX_MODES_PER_PLANE];
+            if let Some(prev) = table.modes.last() {
+                for k in 0..modes_per_plane {
+                    let (a, b): (&[f64], &[f64]) = (prev[k].node_phi(), modes[k].node_phi());
+                    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+                    let prev_sign = table.signs.last().map_or(1.0, |s| s[k]);
+                    signs[k] = if dot < 0.0 { -prev_sign } else { prev_sign };
+                }
+            }
+            table.omega_rad_s.push(std::array::from_fn(|k| modes.get(k).map_or(0.0, |m| m.omega_rad_s)));
+            table.mass_kg.push(std::array::from_fn(|k| modes.get(k).map_or(1.0, |m| m.generalized_mass_kg)));
+            table.signs.push(signs);
+            table.modes.push(modes);
+            table.times_s.push(t);
+        }
+        Ok(table)
+    }
+
+    /// Where flight time `t_s` falls (held at the ends).
+    pub fn locate(&self, t_s: f64) -> GridPoint {
+        let t = &self.times_s;
+        if t.len() < 2 || t_s <= t[0] {
+            return GridPoint { i: 0, w: 0.0 };
+        }
+        let i = t.partition_point(|&x| x <= t_s).saturating_sub(1).min(t.len() - 2);
+        let w = ((t_s - t[i]) / (t[i + 1] - t[i])).clamp(0.0, 1.0);
+        GridPoint { i, w }
+    }
+
+    /// The shapes at station `eta_m` on every grid time.
+    pub fn station(&self, eta_m: f64) -> StationShapes {
+        let mut s = StationShapes::default();
+        for (modes, signs) in self.modes.iter().zip(&self.signs) {
+            s.phi.push(std::array::from_fn(|k| modes.get(k).map_or(0.0, |m| signs[k] * m.phi(eta_m))));
+            s.dphi.push(std::array::from_fn(|k| modes.get(k).map_or(0.0, |m| signs[k] * m.dphi_deta(eta_m))));
+        }
+        s
+    }
+
+    /// The modal joint at a node with shapes `node` at grid point `at`: frequencies scaled by
+    /// `frequency_scale`, damping ratios by `damping_scale`.
+    pub fn joint_shapes(
+        &self,
+        node: &StationShapes,
+        at: GridPoint,
+        frequency_scale: f64,
+        damping_scale: f64,
+    ) -> ModalShapes {
+        let n = self.modes_per_plane;
+        let (phi, dphi) = node.at(at);
+        let (omega, mass) = (lerp(&self.omega_rad_s, at), lerp(&self.mass_kg, at));
+        let mut m = ModalShapes { n: 2 * n, ..Default::default() };
+        for k in 0..n {
+            let w = omega[k] * frequency_scale;
+            let zeta = self.damping_ratio[k] * damping_scale;
+            for (dof, pitch) in [(k, true), (n + k, false)] {
+                m.mass[dof] = mass[k];
+                m.stiffness[dof] = mass[k] * w * w;
+                m.damping[dof] = 2.0 * zeta * mass[k] * w;
+                if pitch {
+                    m.turn_y[dof] = dphi[k];
+                    m.translation[dof] = Vector3::new(0.0, 0.0, phi[k]);
+                } else {
+                    m.turn_z[dof] = -dphi[k];
+                    m.translation[dof] = Vector3::new(0.0, phi[k], 0.0);
+                }
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sim_modal_table_interpolates_between_its_analyses() {
+        let v = Vehicle::embedded().unwrap();
+        let nozzle_k = super::super::launcher::nozzle_point_mass(&v, &beam_at(&v, 0.0).unwrap()).unwrap();
+        let table = ModalTable::build(&v, 3, nozzle_k).unwrap();
+        assert!(table.times_s.len() > 10, "{:?}", table.times_s);
+        // at a grid time the table is the analysis of that time; between two it is their blend
+        let at = table.locate(table.times_s[4]);
+        assert_eq!((at.i, at.w), (4, 0.0));
+        let mid = table.locate(0.5 * (table.times_s[4] + table.times_s[5]));
+        assert!((mid.w - 0.5).abs() < 1e-12 && mid.i == 4);
+        let pivot = table.station(v.geometry.pivot_station_m);
+        let (p4, _) = pivot.at(GridPoint { i: 4, w: 0.0 });
+        let (p5, _) = pivot.at(GridPoint { i: 5, w: 0.0 });
+        let (pm, _) = pivot.at(mid);
+        for k in 0..3 {
+            assert!((pm[k] - 0.5 * (p4[k] + p5[k])).abs() < 1e-12);
+            // sign continuity: neighbouring analyses agree in sign at the pivot
+            assert!(p4[k] * p5[k] > 0.0, "mode {}: {} then {}", k + 1, p4[k], p5[k]);
+        }
+        assert!(ModalTable::build(&v, 4, nozzle_k).unwrap_err().to_string().contains("1 to 3"));
+    }
+}
