@@ -23,6 +23,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::environment::Environment;
 use super::launcher::Launcher;
+use super::modal::{StationShapes, MAX_MODES_PER_PLANE};
 use super::SimError;
 use crate::atmosphere::us76;
 use crate::multibody::{aba_after_kinematics, forward_kinematics, Force, OdeSystem, Rk4, Workspace};
@@ -91,37 +92,61 @@ pub struct Flight<'v> {
     /// The chain's spectral radius (rad/s), the flight time it was computed at and how long it
     /// stands (s).
     spectral_radius: Option<(f64, f64, f64)>,
-    /// The aerodynamic quadrature of every segment (the cuts are fixed at the build).
-    load_points: Vec<[LoadPoint; 3]>,
+    /// The aerodynamic quadrature: per interval, the body it loads and its three Gauss points
+    /// (a segment of the chain; an interval of the modal body's reference body).
+    load_points: Vec<(usize, [LoadPoint; 3])>,
+    /// The modal body's shapes at the load points (flat, interval by interval), on the table's
+    /// grid and at the flight time of the last mass update.
+    point_shapes: Vec<StationShapes>,
+    shapes_now: Vec<ModeValues>,
 }
+
+/// φ and dφ/dη of each mode at one station.
+type ModeValues = ([f64; MAX_MODES_PER_PLANE], [f64; MAX_MODES_PER_PLANE]);
 
 /// One Gauss point of a segment's normal-load quadrature.
 #[derive(Debug, Clone, Copy)]
 struct LoadPoint {
     /// Position in the segment frame: `a_i − η` along X, m.
     x_m: f64,
+    /// Station η from the nose, m.
+    eta_m: f64,
     /// Gauss weight times the half-length, m.
     weight_m: f64,
     /// The nose and body load shapes at the station (`Vehicle::normal_force_shapes_at`).
     shapes: [f64; 2],
 }
 
-/// Three-point Gauss–Legendre quadrature on each segment (exact to degree 5).
-fn load_points(vehicle: &Vehicle, launcher: &Launcher) -> Vec<[LoadPoint; 3]> {
+/// Three-point Gauss–Legendre quadrature (exact to degree 5) on each segment of the chain, or on
+/// `config.segments` equal intervals of the modal body's reference body.
+fn load_points(vehicle: &Vehicle, launcher: &Launcher) -> Vec<(usize, [LoadPoint; 3])> {
     const GAUSS: [(f64, f64); 3] =
         [(-0.774_596_669_241_483_4, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.774_596_669_241_483_4, 5.0 / 9.0)];
-    launcher
-        .chain
-        .segments
-        .iter()
-        .map(|s| {
-            let (mid, half) = (0.5 * (s.start_m + s.end_m), 0.5 * (s.end_m - s.start_m));
-            GAUSS.map(|(xi, wt)| {
-                let eta = mid + half * xi;
-                LoadPoint { x_m: s.start_m - eta, weight_m: wt * half, shapes: vehicle.normal_force_shapes_at(eta) }
-            })
-        })
-        .collect()
+    let interval = |body: usize, origin_m: f64, a: f64, b: f64| {
+        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+        let points = GAUSS.map(|(xi, wt)| {
+            let eta = mid + half * xi;
+            LoadPoint {
+                x_m: origin_m - eta,
+                eta_m: eta,
+                weight_m: wt * half,
+                shapes: vehicle.normal_force_shapes_at(eta),
+            }
+        });
+        (body, points)
+    };
+    let segments = &launcher.chain.segments;
+    match launcher.modal {
+        None => segments.iter().enumerate().map(|(i, s)| interval(i, s.start_m, s.start_m, s.end_m)).collect(),
+        Some(_) => {
+            let s = segments[0];
+            let n = launcher.config.segments;
+            let len = (s.end_m - s.start_m) / n as f64;
+            (0..n)
+                .map(|k| interval(0, s.start_m, s.start_m + k as f64 * len, s.start_m + (k + 1) as f64 * len))
+                .collect()
+        }
+    }
 }
 
 /// h·ρ (ρ the largest |λ| of the linearised chain) kept at or below this, against RK4's
@@ -145,8 +170,18 @@ impl<'v> Flight<'v> {
         let ws = Workspace::new(&launcher.model);
         let (nv, nb) = (launcher.model.nv(), launcher.model.nbodies());
         let load_points = load_points(vehicle, &launcher);
+        let point_shapes: Vec<StationShapes> = match &launcher.modal {
+            Some(m) => load_points.iter().flat_map(|(_, pts)| pts.iter().map(|p| m.table.station(p.eta_m))).collect(),
+            None => Vec::new(),
+        };
+        let shapes_now = match &launcher.modal {
+            Some(m) => point_shapes.iter().map(|s| s.at(m.at)).collect(),
+            None => Vec::new(),
+        };
         Self {
             load_points,
+            point_shapes,
+            shapes_now,
             vehicle,
             launcher,
             env,
@@ -209,17 +244,24 @@ impl<'v> Flight<'v> {
     /// External loads for state `(q, v)` into `self.f_ext` (needs the
     /// kinematics of that state in `self.ws`); returns the outputs, their
     /// incidence angles only `with_angles` (the derivative does not read them).
-    fn loads(&mut self, t_s: f64, with_angles: bool) -> Result<FlightOutputs, SimError> {
+    fn loads(&mut self, t_s: f64, with_angles: bool, x: &[f64]) -> Result<FlightOutputs, SimError> {
         let l = &self.launcher;
         let v = self.vehicle;
-        let n_seg = l.chain.segments.len();
+        let n_seg = if l.modal.is_some() { l.config.segments } else { l.chain.segments.len() };
         if self.load_points.len() != n_seg {
             return Err(SimError::Config(format!(
-                "the launcher has {n_seg} segments, the load quadrature taken at Flight::new {}: build a new Flight for another launcher",
+                "the launcher has {n_seg} load intervals, the load quadrature taken at Flight::new {}: build a new Flight for another launcher",
                 self.load_points.len()
             )));
         }
         self.f_ext.iter_mut().for_each(|f| *f = Force::zeros());
+        self.tau.iter_mut().for_each(|t| *t = 0.0);
+        // the modal body's coordinates and rates, [pitch 1..n, yaw 1..n]
+        let modal = l.modal.as_ref().map(|m| {
+            let (qr, vr) = (l.model.q_range(m.node), l.model.v_range(m.node));
+            let nq = l.model.nq();
+            (m.table.modes_per_plane, vr.start, &x[qr], &x[nq + vr.start..nq + vr.end])
+        });
         let (r0, p0) = self.ws.body_pose(0);
         let altitude = ((p0 + Vector3::new(R_EARTH_M, 0.0, 0.0)).norm() - R_EARTH_M).max(0.0);
         let atm = us76(altitude.min(84_000.0)).map_err(|e| SimError::Config(format!("atmosphere: {e}")))?;
@@ -252,21 +294,49 @@ impl<'v> Flight<'v> {
         if self.aero_on && speed > 1.0 {
             // axial force on the nose segment
             self.f_ext[0][3] -= qbar * sref * aero.ca0;
-            for i in 0..n_seg {
+            for (j, (i, points)) in self.load_points.iter().enumerate() {
+                let i = *i;
                 let (ri, _) = self.ws.body_pose(i);
                 let vi = self.ws.body_velocity(i);
                 let (w, vo) = (Vector3::new(vi[0], vi[1], vi[2]), Vector3::new(vi[3], vi[4], vi[5]));
                 let wind_b = ri.transpose() * wind_i;
-                for p in &self.load_points[i] {
-                    let r = Vector3::new(p.x_m, 0.0, 0.0);
-                    let air = vo + w.cross(&r) - wind_b;
+                for (g, p) in points.iter().enumerate() {
                     let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
                     let df = -0.5 * atm.density_kg_m3 * speed * sref * slope * p.weight_m;
-                    let f = Vector3::new(0.0, df * air[1], df * air[2]);
+                    let Some((n, v0, q, qd)) = modal else {
+                        let r = Vector3::new(p.x_m, 0.0, 0.0);
+                        let air = vo + w.cross(&r) - wind_b;
+                        let f = Vector3::new(0.0, df * air[1], df * air[2]);
+                        let m = r.cross(&f);
+                        for k in 0..3 {
+                            self.f_ext[i][k] += m[k];
+                            self.f_ext[i][3 + k] += f[k];
+                        }
+                        continue;
+                    };
+                    // The modal body: the station deflected by w = Σ φ η, moving with ẇ, its section
+                    // turned by θ = (0, Σ φ' η_pitch, −Σ φ' η_yaw); the normal load acts across the
+                    // turned section, and does virtual work φ_k f on mode k of its plane.
+                    let (phi, dphi) = &self.shapes_now[3 * j + g];
+                    let (mut defl, mut rate, mut turn) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+                    for k in 0..n {
+                        defl += Vector3::new(0.0, phi[k] * q[n + k], phi[k] * q[k]);
+                        rate += Vector3::new(0.0, phi[k] * qd[n + k], phi[k] * qd[k]);
+                        turn += Vector3::new(0.0, dphi[k] * q[k], -dphi[k] * q[n + k]);
+                    }
+                    let r = Vector3::new(p.x_m, 0.0, 0.0) + defl;
+                    let air = vo + w.cross(&r) + rate - wind_b;
+                    let air_section = air - turn.cross(&air);
+                    let f_section = Vector3::new(0.0, df * air_section[1], df * air_section[2]);
+                    let f = f_section + turn.cross(&f_section);
                     let m = r.cross(&f);
                     for k in 0..3 {
                         self.f_ext[i][k] += m[k];
                         self.f_ext[i][3 + k] += f[k];
+                    }
+                    for k in 0..n {
+                        self.tau[v0 + k] += phi[k] * f[2];
+                        self.tau[v0 + n + k] += phi[k] * f[1];
                     }
                 }
             }
@@ -294,7 +364,7 @@ impl<'v> Flight<'v> {
     pub fn outputs(&mut self, t_s: f64, x: &[f64]) -> Result<FlightOutputs, SimError> {
         let (nq, nv) = (self.nq(), self.launcher.model.nv());
         forward_kinematics(&self.launcher.model, &mut self.ws, &x[..nq], &x[nq..nq + nv])?;
-        self.loads(t_s, true)
+        self.loads(t_s, true, x)
     }
 
     /// The IMU at a state.
@@ -302,10 +372,33 @@ impl<'v> Flight<'v> {
         let (nq, nv) = (self.nq(), self.launcher.model.nv());
         forward_kinematics(&self.launcher.model, &mut self.ws, &x[..nq], &x[nq..nq + nv])?;
         let i = self.launcher.imu_segment;
-        let (r, _) = self.ws.body_pose(i);
+        let (mut r, _) = self.ws.body_pose(i);
         let vel = self.ws.body_velocity(i);
-        let w = Vector3::new(vel[0], vel[1], vel[2]);
-        let u = Vector3::new(vel[3], vel[4], vel[5]) + w.cross(&self.launcher.imu_in_segment_m);
+        let mut w = Vector3::new(vel[0], vel[1], vel[2]);
+        let mut u = Vector3::new(vel[3], vel[4], vel[5]) + w.cross(&self.launcher.imu_in_segment_m);
+        if let Some(m) = &self.launcher.modal {
+            // The IMU's section on the modal body: deflected and turned with the modes (the
+            // turn composed as the modal joint's, about Y then Z).
+            let model = &self.launcher.model;
+            let (qr, vr) = (model.q_range(m.node), model.v_range(m.node));
+            let (q, qd) = (&x[qr], &x[nq + vr.start..nq + vr.end]);
+            let n = m.table.modes_per_plane;
+            let (phi, dphi) = m.imu.at(m.at);
+            let (mut ty, mut tz, mut ty_dot, mut tz_dot, mut defl_rate) = (0.0, 0.0, 0.0, 0.0, Vector3::zeros());
+            for k in 0..n {
+                ty += dphi[k] * q[k];
+                tz -= dphi[k] * q[n + k];
+                ty_dot += dphi[k] * qd[k];
+                tz_dot -= dphi[k] * qd[n + k];
+                defl_rate += Vector3::new(0.0, phi[k] * qd[n + k], phi[k] * qd[k]);
+            }
+            let rz = crate::multibody::spatial::axis_angle(&Vector3::z(), tz);
+            let turn = crate::multibody::spatial::axis_angle(&Vector3::y(), ty) * rz;
+            let w_rel = rz.transpose() * Vector3::y() * ty_dot + Vector3::z() * tz_dot;
+            w = turn.transpose() * w + w_rel;
+            u = turn.transpose() * (u + defl_rate);
+            r *= turn;
+        }
         let [phi, theta, psi] = euler_from_rotation(&r);
         Ok(ImuReading {
             t_s,
@@ -352,6 +445,11 @@ impl<'v> Flight<'v> {
         let tm = self.frozen_time_s.unwrap_or(t).min(self.vehicle.time_range_s().1);
         if self.frozen_time_s.is_none() {
             self.launcher.update_mass(self.vehicle, tm)?;
+            if let Some(m) = &self.launcher.modal {
+                for (now, s) in self.shapes_now.iter_mut().zip(&self.point_shapes) {
+                    *now = s.at(m.at);
+                }
+            }
         }
         if t - self.last_calibration_s >= self.calibration_interval_s {
             let worst = self.launcher.calibrate(self.vehicle, tm)?;
@@ -409,7 +507,7 @@ impl OdeSystem for Flight<'_> {
         forward_kinematics(&self.launcher.model, &mut self.ws, q, v)?;
         let g = if self.gravity { Self::gravity_at(&self.ws.body_pose(0).1) } else { Vector3::zeros() };
         self.launcher.model.set_gravity(g);
-        self.loads(t, false)?;
+        self.loads(t, false, x)?;
         let (dq, rest) = dx.split_at_mut(nq);
         self.launcher.model.q_dot(q, v, dq)?;
         aba_after_kinematics(&self.launcher.model, &mut self.ws, q, v, &self.tau, Some(&self.f_ext), &mut self.qdd)?;

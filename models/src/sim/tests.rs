@@ -109,11 +109,20 @@ fn sim_mass_update_blend_equals_a_fresh_cut_of_the_beam() {
 /// Run the simulator at frozen mass from the nominal state at `t0`, with a
 /// constant command, for `duration_s`; samples (t, θ, q) of the IMU every
 /// 10 ms.
-fn run_frozen(v: &Vehicle, t0: f64, command_rad: [f64; 2], duration_s: f64, segments: usize) -> Vec<[f64; 3]> {
+fn run_frozen(
+    v: &Vehicle,
+    t0: f64,
+    command_rad: [f64; 2],
+    duration_s: f64,
+    segments: usize,
+    structure: super::launcher::Structure,
+) -> Vec<[f64; 3]> {
     use crate::multibody::Rk4;
     use crate::trajectory::Trajectory;
     let tr = Trajectory::integrate(v).unwrap();
-    let l = Launcher::build(v, t0, LauncherConfig { segments, ..LauncherConfig::default() }, Vector3::zeros()).unwrap();
+    let l =
+        Launcher::build(v, t0, LauncherConfig { segments, structure, ..LauncherConfig::default() }, Vector3::zeros())
+            .unwrap();
     let mut f = super::flight::Flight::new(v, l, super::environment::Environment::default());
     f.frozen_time_s = Some(t0);
     f.command_rad = command_rad;
@@ -160,9 +169,11 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
     let v = Vehicle::embedded().unwrap();
     let tr = Trajectory::integrate(&v).unwrap();
     let step = 0.1_f64.to_radians();
-    for (t0, segments) in [(50.0, 20), (15.0, 20), (50.0, 12)] {
-        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments);
-        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments);
+    use super::launcher::Structure;
+    let (chain, modal) = (Structure::SegmentChain, Structure::Modal { modes_per_plane: 3 });
+    for (t0, segments, structure) in [(50.0, 20, chain), (15.0, 20, chain), (50.0, 12, chain), (50.0, 10, modal)] {
+        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure);
+        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments, structure);
         let lin = lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss;
         let n = lin.a.nrows();
         let iu = lin.inputs.iter().position(|s| s == "delta_c").unwrap();
@@ -204,7 +215,7 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
                     .map(|((b, s), l)| (s[c] - b[c] - l[c]).abs())
                     .fold(0.0, f64::max);
                 println!(
-                    "{segments} segments, T = {t0} s, {name} over {window_s} s: linear peak {peak:e}, max |sim - lin| / peak {:.4}",
+                    "{segments} segments ({structure:?}), T = {t0} s, {name} over {window_s} s: linear peak {peak:e}, max |sim - lin| / peak {:.4}",
                     err / peak
                 );
                 err_of.insert((name, window_s as usize), err / peak);
