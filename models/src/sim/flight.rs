@@ -334,9 +334,9 @@ impl<'v> Flight<'v> {
                         self.f_ext[i][k] += m[k];
                         self.f_ext[i][3 + k] += f[k];
                     }
-                    for k in 0..n {
-                        self.tau[v0 + k] += phi[k] * f[2];
-                        self.tau[v0 + n + k] += phi[k] * f[1];
+                    for (k, phi_k) in phi.iter().enumerate().take(n) {
+                        self.tau[v0 + k] += phi_k * f[2];
+                        self.tau[v0 + n + k] += phi_k * f[1];
                     }
                 }
             }

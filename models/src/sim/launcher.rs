@@ -169,12 +169,11 @@ impl Launcher {
             let p = beam.point_masses[nozzle_k];
             (p.mass_kg, p.eta_m - vehicle.geometry.pivot_station_m, p.pitch_inertia_kg_m2)
         };
-        let nozzle_k = Some(nozzle_k);
         let mp = vehicle.mass_properties(t_s);
         let nozzle_roll = nozzle_pitch_inertia_kg_m2;
         let roll_total = (mp.ixx_kg_m2 - nozzle_roll).max(0.0);
         let mut chain =
-            discretise(&beam, n_bodies, &[nozzle_k.unwrap_or(usize::MAX)], roll_total, config.rotary_inertia);
+            discretise(&beam, n_bodies, &[nozzle_k], roll_total, config.rotary_inertia);
         beam.point_masses.clear();
         let s2 = config.bending_frequency_scale.powi(2);
         chain.joint_stiffness_n_m_rad.iter_mut().for_each(|k| *k *= s2);
@@ -209,7 +208,7 @@ impl Launcher {
         let modal = match config.structure {
             Structure::SegmentChain => None,
             Structure::Modal { modes_per_plane } => {
-                let table = ModalTable::build(vehicle, modes_per_plane, nozzle_k.unwrap_or(usize::MAX))?;
+                let table = ModalTable::build(vehicle, modes_per_plane, nozzle_k)?;
                 let (pivot, imu) = (table.station(pivot_station), table.station(imu_station));
                 let at = table.locate(t_s);
                 let shapes =
@@ -248,7 +247,7 @@ impl Launcher {
         };
         let nozzle = model.add_body("nozzle", Some(nozzle_parent), joint, nozzle_x_tree, nozzle_inertia)?;
         let no_beam = || SimError::Config("the vehicle has no beam data".into());
-        let exclude = [nozzle_k.unwrap_or(usize::MAX)];
+        let exclude = [nozzle_k];
         let moments_dry = segment_moments(&beam_with_fill(vehicle, 0.0).ok_or_else(no_beam)?, n_bodies, &exclude);
         let moments_full = segment_moments(&beam_with_fill(vehicle, 1.0).ok_or_else(no_beam)?, n_bodies, &exclude);
         let imu_segment = segment_of(&chain, imu_station);
