@@ -377,6 +377,11 @@ pub struct ValidateArgs {
     /// Rigid launcher (one body, no bending).
     #[arg(long)]
     pub rigid: bool,
+    /// Flexible launcher as a modal body: three bending modes per plane of the data file's beam,
+    /// interpolated in flight time, the nozzle on a node at the pivot; `--segments` is then the
+    /// number of intervals of the aerodynamic load quadrature (docs/simulator.md).
+    #[arg(long, conflicts_with = "rigid")]
+    pub modal: bool,
     /// Autopilot in the loop.
     #[arg(long, value_enum, default_value = "rmc")]
     pub autopilot: AutopilotKind,
@@ -402,7 +407,8 @@ pub struct ValidateArgs {
     /// positive relieves the load; docs/validation.md).
     #[arg(long, value_name = "RAD_PER_M_S", default_value_t = 0.0, allow_negative_numbers = true)]
     pub drift_gain: f64,
-    /// Rigid segments of the flexible launcher: 1 (rigid) or 4 to 400.
+    /// Rigid segments of the flexible launcher: 1 (rigid) or 4 to 400; with `--modal`, the
+    /// intervals of the load quadrature (1 to 400).
     #[arg(long, value_name = "N", default_value_t = 20)]
     pub segments: usize,
     /// Monte Carlo: N dispersed runs with IMU noise, on all cores; montecarlo.json and the statistics

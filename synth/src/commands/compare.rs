@@ -80,6 +80,7 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
         t_end_s: args.t_end,
         rigid: !args.flex,
         segments: FLEX_SEGMENTS,
+        structure: models::sim::Structure::SegmentChain,
         step_s: synth::sim::run::DEFAULT_STEP_S,
         noise: (!args.no_noise).then(|| MeasurementNoise::tactical(args.seed)),
         keep_history: true,

@@ -147,6 +147,7 @@ pub fn run(cli: &Cli, args: &NflcArgs) -> Result<()> {
         t_end_s: args.sim_t_end,
         rigid: !args.flex,
         segments: 20,
+        structure: models::sim::Structure::SegmentChain,
         step_s: synth::sim::run::DEFAULT_STEP_S,
         noise: None,
         keep_history: true,

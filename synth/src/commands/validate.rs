@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 
 use analysis::plot::{panels, Format};
 use anyhow::Result;
+use models::sim::Structure;
 use models::{Trajectory, Vehicle};
 use serde::Serialize;
 use std::sync::Mutex;
@@ -34,6 +35,8 @@ use crate::output::{announce, Staging};
 struct MetricsFile {
     autopilot: String,
     rigid: bool,
+    /// The flexible body as modes (`segments` then counts the load intervals).
+    modal: bool,
     segments: usize,
     rate_hz: f64,
     step_s: f64,
@@ -80,7 +83,13 @@ fn validate(args: &ValidateArgs, range: (f64, f64)) -> Result<()> {
             args.drift_gain
         )));
     }
-    if !(args.segments == 1 || (4..=400).contains(&args.segments)) {
+    if args.modal && !(1..=400).contains(&args.segments) {
+        return Err(usage(format!(
+            "--segments {}: with --modal, the load quadrature's intervals, 1 to 400",
+            args.segments
+        )));
+    }
+    if !args.modal && !(args.segments == 1 || (4..=400).contains(&args.segments)) {
         return Err(usage(format!(
             "--segments {}: must be 1 (rigid) or 4 to 400 (the chain must carry three bending modes per plane)",
             args.segments
@@ -140,6 +149,11 @@ fn campaign_settings(args: &ValidateArgs, noise: Option<MeasurementNoise>, keep_
         t_end_s: args.t_end,
         rigid: args.rigid,
         segments: args.segments,
+        structure: if args.modal {
+            Structure::Modal { modes_per_plane: models::sim::modal::MAX_MODES_PER_PLANE }
+        } else {
+            Structure::SegmentChain
+        },
         step_s: args.step_ms * 1e-3,
         noise,
         keep_history,
@@ -183,7 +197,18 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
         let stem = format!("run{}", r.scenario);
         stage.write(&format!("{stem}.csv"), to_csv(&r.history).as_bytes())?;
         if r.history.len() >= 2 {
-            let title = format!("Run {}: {} ({})", r.scenario, r.name, if args.rigid { "rigid" } else { "flexible" });
+            let title = format!(
+                "Run {}: {} ({})",
+                r.scenario,
+                r.name,
+                if args.rigid {
+                    "rigid"
+                } else if args.modal {
+                    "flexible, modal"
+                } else {
+                    "flexible"
+                }
+            );
             for (ext, format) in [("png", Format::Png), ("svg", Format::Svg)] {
                 let p = stage.path(&format!("{stem}.{ext}"));
                 panels(&p, format, &title, 3, 2, &six_panels(&r.history))?;
@@ -193,6 +218,7 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
     let metrics = MetricsFile {
         autopilot: autopilot_name.into(),
         rigid: args.rigid,
+        modal: args.modal,
         segments: settings.segments_flown(),
         rate_hz: args.rate_hz,
         step_s: settings.step_s,
@@ -238,6 +264,7 @@ fn monte_carlo(args: &ValidateArgs, runs: usize, vehicle: &Vehicle, tr: &Traject
         autopilot: autopilot.name().into(),
         gains,
         rigid: args.rigid,
+        modal: args.modal,
         segments: settings.segments_flown(),
         rate_hz: args.rate_hz,
         step_s: settings.step_s,

@@ -14,7 +14,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use models::sim::{LauncherConfig, SimError};
+use models::sim::{LauncherConfig, SimError, Structure};
 use models::{Trajectory, Vehicle};
 use serde::Serialize;
 
@@ -61,6 +61,8 @@ pub struct CampaignSettings {
     /// One rigid body when true; else `segments` rigid segments with bending.
     pub rigid: bool,
     pub segments: usize,
+    /// The flexible body's structure (ignored when `rigid`).
+    pub structure: Structure,
     /// Integration step, s ([`RunSettings::step_s`]).
     pub step_s: f64,
     /// Noise levels and the campaign seed (each run's seed derived from it).
@@ -88,6 +90,7 @@ impl CampaignSettings {
             step_s: self.step_s,
             launcher: LauncherConfig {
                 segments: self.segments_flown(),
+                structure: if self.rigid { Structure::SegmentChain } else { self.structure },
                 bending_frequency_scale: s.bending_frequency_scale,
                 bending_damping_scale: s.bending_damping_scale,
                 ..LauncherConfig::default()
@@ -229,6 +232,7 @@ mod tests {
             t_end_s: 2.0,
             rigid,
             segments: 20,
+            structure: Structure::SegmentChain,
             step_s: 1e-3,
             noise: Some(MeasurementNoise::tactical(seed)),
             keep_history: true,

@@ -286,6 +286,9 @@ pub struct CampaignId {
     /// The gain table's name and the hashes of its design file and vehicle, for `rmc`.
     pub gains: Option<String>,
     pub rigid: bool,
+    /// The flexible body as modes (files written before it was recorded flew the segment chain).
+    #[serde(default)]
+    pub modal: bool,
     pub segments: usize,
     pub rate_hz: f64,
     /// Integration step, s (files written before it was recorded were flown at 0.5 ms).
