@@ -161,6 +161,31 @@ fn inward_and_outward(
             ws.u[i][1] = u[1];
             continue;
         }
+        if nd == 6 {
+            // A six-dof joint other than the free one (the modal launcher's node, three modes
+            // per plane) in fixed 6 × 6 arithmetic, the joint's armature on D's diagonal.
+            let s6 = ws.s[i];
+            let big_u = ia * s6;
+            let mut d = s6.transpose() * big_u;
+            for k in 0..6 {
+                d[(k, k)] += body.joint.armature(k);
+            }
+            let d_inv = small_spd_inverse(&d, 6)
+                .map_err(|pivot| MultibodyError::SingularArticulated { body: body.name.clone(), pivot })?;
+            let u = Vector6::from_column_slice(&ws.tau_tot[vr.clone()]) - s6.transpose() * pa;
+            if let Some(p) = body.parent {
+                let w = big_u * d_inv;
+                let ia_a = ia - w * big_u.transpose();
+                let pa_a = pa + ia_a * ws.c[i] + w * u;
+                let x = ws.x_up[i];
+                ws.ia[p] += x.tr_congruence(&ia_a);
+                ws.pa[p] += x.tr_apply_force(&pa_a);
+            }
+            ws.big_u[i] = big_u;
+            ws.d_inv[i] = d_inv;
+            ws.u[i] = u;
+            continue;
+        }
         let mut big_u = Matrix6::zeros();
         let mut d = Matrix6::zeros();
         let mut u = Vector6::zeros();
@@ -228,6 +253,12 @@ fn inward_and_outward(
             let qdd_i = ws.d_inv[i][(0, 0)] * (ws.u[i][0] - ws.big_u[i].fixed_view::<6, 1>(0, 0).dot(&a));
             qdd[vr.start] = qdd_i;
             ws.a[i] = a + s0 * qdd_i;
+            continue;
+        }
+        if nd == 6 {
+            let qdd_i = ws.d_inv[i] * (ws.u[i] - ws.big_u[i].transpose() * a);
+            qdd[vr.clone()].copy_from_slice(qdd_i.as_slice());
+            ws.a[i] = a + ws.s[i] * qdd_i;
             continue;
         }
         let mut rhs = Vector6::zeros();

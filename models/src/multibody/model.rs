@@ -115,6 +115,19 @@ impl MultibodyModel {
         Ok(())
     }
 
+    /// Set the rest angles of the spring-damper of body `i`'s joint in place (the simulator's
+    /// gimbal servo, every derivative: no copy of the joint). A joint without a spring-damper
+    /// is left as it is.
+    pub fn set_spring_rest(&mut self, i: usize, q_rest: [f64; 2]) -> Result<(), MultibodyError> {
+        self.check_index(i)?;
+        // not checked for NaN: a diverging run's state is caught, with its time and cause, by
+        // the run's divergence check, as before this in-place update
+        if let Some(s) = self.bodies[i].joint.spring.as_mut() {
+            s.q_rest = q_rest;
+        }
+        Ok(())
+    }
+
     pub fn set_gravity(&mut self, g: Vector3<f64>) {
         self.gravity = g;
     }

@@ -23,7 +23,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::environment::Environment;
 use super::launcher::Launcher;
-use super::modal::{StationShapes, MAX_MODES_PER_PLANE};
+use super::modal::{GridPoint, StationShapes, MAX_MODES_PER_PLANE};
 use super::SimError;
 use crate::atmosphere::us76;
 use crate::multibody::{aba_after_kinematics, forward_kinematics, Force, OdeSystem, Rk4, Workspace};
@@ -95,11 +95,52 @@ pub struct Flight<'v> {
     /// The aerodynamic quadrature: per interval, the body it loads and its three Gauss points
     /// (a segment of the chain; an interval of the modal body's reference body).
     load_points: Vec<(usize, [LoadPoint; 3])>,
-    /// The modal body's shapes at the load points (flat, interval by interval), on the table's
-    /// grid and at the flight time of the last mass update.
-    point_shapes: Vec<StationShapes>,
-    shapes_now: Vec<ModeValues>,
+    /// The modal body's load moments ([`Flight::update_load_moments`]), nose and body shapes, and
+    /// their polynomials in the interpolation weight on each interval of the modal table.
+    load_moments: [LoadMoments; 2],
+    load_moment_poly: Vec<[[LoadMoments; 3]; 2]>,
 }
+
+/// Per interval `[t_i, t_i+1]` of the modal table, nose and body shapes: `G₀, G₁, G₂` with
+/// `Σ_p w_p s_c(η_p) b_p(w) b_p(w)ᵀ = G₀ + w G₁ + w² G₂` for `b_p(w) = b_p(t_i) + w Δb_p`
+/// ([`Flight::update_load_moments`]).
+fn load_moment_polynomials(
+    load_points: &[(usize, [LoadPoint; 3])],
+    point_shapes: &[StationShapes],
+    intervals: usize,
+) -> Vec<[[LoadMoments; 3]; 2]> {
+    let basis = |p: &LoadPoint, (phi, dphi): ModeValues| {
+        let mut b = LoadBasis::zeros();
+        b[0] = 1.0;
+        b[1] = p.x_m;
+        for k in 0..MAX_MODES_PER_PLANE {
+            b[2 + k] = phi[k];
+            b[2 + MAX_MODES_PER_PLANE + k] = dphi[k];
+        }
+        b
+    };
+    let points: Vec<&LoadPoint> = load_points.iter().flat_map(|(_, pts)| pts.iter()).collect();
+    (0..intervals)
+        .map(|i| {
+            let mut g = [[LoadMoments::zeros(); 3]; 2];
+            for (p, shapes) in points.iter().zip(point_shapes) {
+                let b0 = basis(p, shapes.at(GridPoint { i, w: 0.0 }));
+                let db = basis(p, shapes.at(GridPoint { i, w: 1.0 })) - b0;
+                let terms = [b0 * b0.transpose(), b0 * db.transpose() + db * b0.transpose(), db * db.transpose()];
+                for (c, gc) in g.iter_mut().enumerate() {
+                    for (gk, t) in gc.iter_mut().zip(&terms) {
+                        *gk += t * (p.weight_m * p.shapes[c]);
+                    }
+                }
+            }
+            g
+        })
+        .collect()
+}
+
+/// The basis of a station's load on the modal body: `[1, x, φ_1..φ_3, φ'_1..φ'_3]`.
+type LoadBasis = nalgebra::SVector<f64, { 2 + 2 * MAX_MODES_PER_PLANE }>;
+type LoadMoments = nalgebra::SMatrix<f64, { 2 + 2 * MAX_MODES_PER_PLANE }, { 2 + 2 * MAX_MODES_PER_PLANE }>;
 
 /// φ and dφ/dη of each mode at one station.
 type ModeValues = ([f64; MAX_MODES_PER_PLANE], [f64; MAX_MODES_PER_PLANE]);
@@ -174,14 +215,14 @@ impl<'v> Flight<'v> {
             Some(m) => load_points.iter().flat_map(|(_, pts)| pts.iter().map(|p| m.table.station(p.eta_m))).collect(),
             None => Vec::new(),
         };
-        let shapes_now = match &launcher.modal {
-            Some(m) => point_shapes.iter().map(|s| s.at(m.at)).collect(),
+        let load_moment_poly = match &launcher.modal {
+            Some(m) => load_moment_polynomials(&load_points, &point_shapes, m.table.times_s.len().max(2) - 1),
             None => Vec::new(),
         };
-        Self {
+        let mut flight = Self {
             load_points,
-            point_shapes,
-            shapes_now,
+            load_moments: [LoadMoments::zeros(); 2],
+            load_moment_poly,
             vehicle,
             launcher,
             env,
@@ -197,7 +238,9 @@ impl<'v> Flight<'v> {
             calibration_interval_s: 5.0,
             last_calibration_s: f64::NEG_INFINITY,
             spectral_radius: None,
-        }
+        };
+        flight.update_load_moments();
+        flight
     }
 
     pub fn nq(&self) -> usize {
@@ -294,49 +337,54 @@ impl<'v> Flight<'v> {
         if self.aero_on && speed > 1.0 {
             // axial force on the nose segment
             self.f_ext[0][3] -= qbar * sref * aero.ca0;
-            for (j, (i, points)) in self.load_points.iter().enumerate() {
-                let i = *i;
-                let (ri, _) = self.ws.body_pose(i);
-                let vi = self.ws.body_velocity(i);
-                let (w, vo) = (Vector3::new(vi[0], vi[1], vi[2]), Vector3::new(vi[3], vi[4], vi[5]));
-                let wind_b = ri.transpose() * wind_i;
-                for (g, p) in points.iter().enumerate() {
-                    let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
-                    let df = -0.5 * atm.density_kg_m3 * speed * sref * slope * p.weight_m;
-                    let Some((n, v0, q, qd)) = modal else {
+            if let Some((n, v0, q, qd)) = modal {
+                let k_aero = -0.5 * atm.density_kg_m3 * speed * sref;
+                let (w, vo, wind_b) = self.body_motion(0, &wind_i);
+                let weights =
+                    [aero.cn_alpha_per_rad * (1.0 - aero.body_weight), aero.cn_alpha_per_rad * aero.body_weight];
+                let g = self.load_moments[0] * weights[0] + self.load_moments[1] * weights[1];
+                let air = vo - wind_b;
+                // the coefficients of the basis [1, x, φ_k, φ'_k] in the lateral air velocity across
+                // each station's section, planes y and z (module doc of `load_moments`)
+                let (mut cy, mut cz) = (LoadBasis::zeros(), LoadBasis::zeros());
+                cy[0] = air[1];
+                cy[1] = w[2];
+                cz[0] = air[2];
+                cz[1] = -w[1];
+                for k in 0..n {
+                    cy[2 + k] = qd[n + k];
+                    cz[2 + k] = qd[k];
+                    cy[2 + MAX_MODES_PER_PLANE + k] = air[0] * q[n + k];
+                    cz[2 + MAX_MODES_PER_PLANE + k] = air[0] * q[k];
+                }
+                let (gy, gz) = (g * cy, g * cz);
+                let mut fx = 0.0;
+                for k in 0..n {
+                    let d = 2 + MAX_MODES_PER_PLANE + k;
+                    fx += q[k] * gz[d] + q[n + k] * gy[d];
+                    self.tau[v0 + k] += k_aero * gz[2 + k];
+                    self.tau[v0 + n + k] += k_aero * gy[2 + k];
+                }
+                let (f, m) = (Vector3::new(fx, gy[0], gz[0]) * k_aero, Vector3::new(0.0, -gz[1], gy[1]) * k_aero);
+                for k in 0..3 {
+                    self.f_ext[0][k] += m[k];
+                    self.f_ext[0][3 + k] += f[k];
+                }
+            } else {
+                for (i, points) in &self.load_points {
+                    let i = *i;
+                    let (w, vo, wind_b) = self.body_motion(i, &wind_i);
+                    for p in points {
                         let r = Vector3::new(p.x_m, 0.0, 0.0);
                         let air = vo + w.cross(&r) - wind_b;
+                        let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
+                        let df = -0.5 * atm.density_kg_m3 * speed * sref * slope * p.weight_m;
                         let f = Vector3::new(0.0, df * air[1], df * air[2]);
                         let m = r.cross(&f);
                         for k in 0..3 {
                             self.f_ext[i][k] += m[k];
                             self.f_ext[i][3 + k] += f[k];
                         }
-                        continue;
-                    };
-                    // The modal body: the station deflected by w = Σ φ η, moving with ẇ, its section
-                    // turned by θ = (0, Σ φ' η_pitch, −Σ φ' η_yaw); the normal load acts across the
-                    // turned section, and does virtual work φ_k f on mode k of its plane.
-                    let (phi, dphi) = &self.shapes_now[3 * j + g];
-                    let (mut defl, mut rate, mut turn) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-                    for k in 0..n {
-                        defl += Vector3::new(0.0, phi[k] * q[n + k], phi[k] * q[k]);
-                        rate += Vector3::new(0.0, phi[k] * qd[n + k], phi[k] * qd[k]);
-                        turn += Vector3::new(0.0, dphi[k] * q[k], -dphi[k] * q[n + k]);
-                    }
-                    let r = Vector3::new(p.x_m, 0.0, 0.0) + defl;
-                    let air = vo + w.cross(&r) + rate - wind_b;
-                    let air_section = air - turn.cross(&air);
-                    let f_section = Vector3::new(0.0, df * air_section[1], df * air_section[2]);
-                    let f = f_section + turn.cross(&f_section);
-                    let m = r.cross(&f);
-                    for k in 0..3 {
-                        self.f_ext[i][k] += m[k];
-                        self.f_ext[i][3 + k] += f[k];
-                    }
-                    for (k, phi_k) in phi.iter().enumerate().take(n) {
-                        self.tau[v0 + k] += phi_k * f[2];
-                        self.tau[v0 + n + k] += phi_k * f[1];
                     }
                 }
             }
@@ -358,6 +406,37 @@ impl<'v> Flight<'v> {
         }
         self.f_ext[0][0] += self.env.roll_torque_n_m(t_s);
         Ok(out)
+    }
+
+    /// Body `i`'s angular velocity and origin velocity (body axes) and the wind in its axes.
+    fn body_motion(&self, i: usize, wind_i: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let (ri, _) = self.ws.body_pose(i);
+        let vi = self.ws.body_velocity(i);
+        (Vector3::new(vi[0], vi[1], vi[2]), Vector3::new(vi[3], vi[4], vi[5]), ri.transpose() * wind_i)
+    }
+
+    /// The modal body's load moments at the shapes of now: `Σ_p w_p s_c(η_p) b_p b_pᵀ` over the
+    /// quadrature points, `s_c` the nose and body load shapes, `b_p = [1, x_p, φ_k(η_p), φ'_k(η_p)]`.
+    ///
+    /// At a station the normal load is `dF = K s(η) w (b · c)` in each plane, `K = −½ ρ |V| S`,
+    /// `s = CNα ((1 − β) s_nose + β s_body)` and `c` the state's coefficients of the lateral air
+    /// velocity across the section (the origin's, the rate times the arm, the deflection rates, the
+    /// section's turn times the axial air speed). The totals the dynamics need (the force, its
+    /// moment about the origin, the modes' generalised forces `Σ φ_k dF` and the axial part
+    /// `Σ θ dF` of the load across the turned sections) are each a row of these moments times
+    /// `c`: two 8 × 8 products per derivative instead of a sum over the stations. The same
+    /// quadrature to rounding, less the second-order terms the station sum would add (the
+    /// deflection in the moment arm and in `ω × r`).
+    ///
+    /// The shapes are linear in the table's interpolation weight `w` between two grid times, so
+    /// the moments are quadratic in it: per grid interval `G₀ + w G₁ + w² G₂`, taken once at
+    /// [`Flight::new`] ([`load_moment_polynomials`]) and evaluated here at every mass update.
+    fn update_load_moments(&mut self) {
+        let Some(m) = &self.launcher.modal else { return };
+        let at = m.at;
+        if let Some(poly) = self.load_moment_poly.get(at.i) {
+            self.load_moments = std::array::from_fn(|c| poly[c][0] + (poly[c][1] + poly[c][2] * at.w) * at.w);
+        }
     }
 
     /// Outputs at a state (kinematics, loads; no dynamics).
@@ -445,11 +524,7 @@ impl<'v> Flight<'v> {
         let tm = self.frozen_time_s.unwrap_or(t).min(self.vehicle.time_range_s().1);
         if self.frozen_time_s.is_none() {
             self.launcher.update_mass(self.vehicle, tm)?;
-            if let Some(m) = &self.launcher.modal {
-                for (now, s) in self.shapes_now.iter_mut().zip(&self.point_shapes) {
-                    *now = s.at(m.at);
-                }
-            }
+            self.update_load_moments();
         }
         if t - self.last_calibration_s >= self.calibration_interval_s {
             let worst = self.launcher.calibrate(self.vehicle, tm)?;
@@ -543,3 +618,88 @@ impl OdeSystem for Flight<'_> {
 
 /// `Matrix3` re-export for callers building attitudes.
 pub type Rotation = Matrix3<f64>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::launcher::{LauncherConfig, Structure};
+
+    /// The modal body's aerodynamic loads through the load moments (two 8 × 8 products) against
+    /// the sum over the quadrature's stations written out here, at a deformed, moving, yawed
+    /// state, at a flight time between two of the modal table's analyses (the moments' quadratic
+    /// in the interpolation weight): the force, the moment and the modes' generalised forces
+    /// agree to 1e-10 of their size.
+    #[test]
+    fn sim_modal_load_moments_equal_the_station_sum() {
+        let v = Vehicle::embedded().unwrap();
+        let tr = Trajectory::integrate(&v).unwrap();
+        let t = 52.3;
+        let cfg =
+            LauncherConfig { segments: 7, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
+        let l = Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap();
+        let mut f = Flight::new(&v, l, Environment::default());
+        let mut x = f.initial_state(&tr, t);
+        let (nq, node) = (f.nq(), f.launcher.modal.as_ref().unwrap().node);
+        let (qr, vr) = (f.launcher.model.q_range(node), f.launcher.model.v_range(node));
+        let (q_m, v_m) = ([0.02, -0.01, 0.005, -0.015, 0.01, 0.003], [0.3, -0.2, 0.1, 0.25, -0.15, 0.05]);
+        x[qr.clone()].copy_from_slice(&q_m);
+        x[nq + vr.start..nq + vr.end].copy_from_slice(&v_m);
+        x[nq] += 0.02; // roll rate
+        x[nq + 1] -= 0.01; // pitch rate
+        x[nq + 2] += 0.015; // yaw rate
+        x[nq + 4] += 8.0; // sideslip
+        f.outputs(t, &x).unwrap();
+        let (f_got, tau_got) = (f.f_ext[0], f.tau[vr.clone()].to_vec());
+
+        // the station sum, first order in the deformation
+        let m = f.launcher.modal.as_ref().unwrap();
+        assert!(m.at.w > 0.1 && m.at.w < 0.9, "between two analyses: {:?}", m.at);
+        let (r0, p0) = f.ws.body_pose(0);
+        let altitude = (p0 + Vector3::new(R_EARTH_M, 0.0, 0.0)).norm() - R_EARTH_M;
+        let atm = us76(altitude).unwrap();
+        let v0 = f.ws.body_velocity(0);
+        let (w, vo) = (Vector3::new(v0[0], v0[1], v0[2]), Vector3::new(v0[3], v0[4], v0[5]));
+        let air0 = vo - r0.transpose() * f.env.wind_m_s(t, altitude);
+        let speed = air0.norm();
+        let aero = v.aero(speed / atm.speed_of_sound_m_s);
+        let (mut force, mut moment, mut tau) = (Vector3::zeros(), Vector3::zeros(), [0.0; 6]);
+        for (_, points) in &f.load_points {
+            for p in points {
+                let (phi, dphi) = m.table.station(p.eta_m).at(m.at);
+                let (mut rate, mut turn) = (Vector3::zeros(), Vector3::zeros());
+                for k in 0..3 {
+                    rate += Vector3::new(0.0, phi[k] * v_m[3 + k], phi[k] * v_m[k]);
+                    turn += Vector3::new(0.0, dphi[k] * q_m[k], -dphi[k] * q_m[3 + k]);
+                }
+                let r = Vector3::new(p.x_m, 0.0, 0.0);
+                let air = air0 + w.cross(&r) + rate;
+                let across = air - turn.cross(&air);
+                let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
+                let df = -0.5 * atm.density_kg_m3 * speed * v.geometry.reference_area_m2 * slope * p.weight_m;
+                let f_section = Vector3::new(0.0, df * across[1], df * across[2]);
+                let fp = f_section + turn.cross(&f_section);
+                force += fp;
+                moment += r.cross(&fp);
+                for k in 0..3 {
+                    tau[k] += phi[k] * fp[2];
+                    tau[3 + k] += phi[k] * fp[1];
+                }
+            }
+        }
+        force[0] -= 0.5 * atm.density_kg_m3 * speed * speed * v.geometry.reference_area_m2 * aero.ca0;
+        moment[0] += f.env.roll_torque_n_m(t);
+        let scale = force.norm().max(moment.norm() / 10.0);
+        for k in 0..3 {
+            assert!((f_got[3 + k] - force[k]).abs() < 1e-10 * scale, "force {k}: {} vs {}", f_got[3 + k], force[k]);
+            assert!((f_got[k] - moment[k]).abs() < 1e-10 * moment.norm(), "moment {k}: {} vs {}", f_got[k], moment[k]);
+        }
+        let tau_scale = tau.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        assert!(
+            tau_scale > 1.0 && force[1].abs() > 1.0 && force[0].abs() > 1.0,
+            "the state must load: {tau:?} {force:?}"
+        );
+        for k in 0..6 {
+            assert!((tau_got[k] - tau[k]).abs() < 1e-10 * tau_scale, "mode dof {k}: {} vs {}", tau_got[k], tau[k]);
+        }
+    }
+}

@@ -172,8 +172,7 @@ impl Launcher {
         let mp = vehicle.mass_properties(t_s);
         let nozzle_roll = nozzle_pitch_inertia_kg_m2;
         let roll_total = (mp.ixx_kg_m2 - nozzle_roll).max(0.0);
-        let mut chain =
-            discretise(&beam, n_bodies, &[nozzle_k], roll_total, config.rotary_inertia);
+        let mut chain = discretise(&beam, n_bodies, &[nozzle_k], roll_total, config.rotary_inertia);
         beam.point_masses.clear();
         let s2 = config.bending_frequency_scale.powi(2);
         chain.joint_stiffness_n_m_rad.iter_mut().for_each(|k| *k *= s2);
@@ -301,12 +300,7 @@ impl Launcher {
 
     /// Set the gimbal's servo rest angles to the actuator positions [δ, ε].
     pub fn set_gimbal_command(&mut self, angles_rad: [f64; 2]) -> Result<(), SimError> {
-        let mut joint = self.model.body(self.nozzle).joint;
-        if let Some(s) = joint.spring.as_mut() {
-            s.q_rest = angles_rad;
-            self.model.set_joint(self.nozzle, joint)?;
-        }
-        Ok(())
+        Ok(self.model.set_spring_rest(self.nozzle, angles_rad)?)
     }
 
     /// Calibrate the joint stiffnesses to the beam's first three bending

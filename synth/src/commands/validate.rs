@@ -89,7 +89,7 @@ fn validate(args: &ValidateArgs, range: (f64, f64)) -> Result<()> {
             args.segments
         )));
     }
-    if !args.modal && !(args.segments == 1 || (4..=400).contains(&args.segments)) {
+    if !(args.modal || args.segments == 1 || (4..=400).contains(&args.segments)) {
         return Err(usage(format!(
             "--segments {}: must be 1 (rigid) or 4 to 400 (the chain must carry three bending modes per plane)",
             args.segments
@@ -331,6 +331,7 @@ mod tests {
         let metrics = MetricsFile {
             autopilot: "rmc".into(),
             rigid: false,
+            modal: false,
             segments: 20,
             rate_hz: 50.0,
             step_s: 1e-3,
