@@ -170,19 +170,41 @@ fn inward_and_outward(
             for k in 0..6 {
                 d[(k, k)] += body.joint.armature(k);
             }
-            let d_inv = small_spd_inverse(&d, 6)
+            // D = L diag(d) Lᵀ; with Y = L⁻¹ Uᵀ, U D⁻¹ Uᵀ = Yᵀ diag(1/d) Y and U D⁻¹ u =
+            // Yᵀ diag(1/d) L⁻¹ u: no inverse formed. `d_inv` keeps the factors for pass 3.
+            let f = small_ldl(&d, 6)
                 .map_err(|pivot| MultibodyError::SingularArticulated { body: body.name.clone(), pivot })?;
             let u = Vector6::from_column_slice(&ws.tau_tot[vr.clone()]) - s6.transpose() * pa;
             if let Some(p) = body.parent {
-                let w = big_u * d_inv;
-                let ia_a = ia - w * big_u.transpose();
-                let pa_a = pa + ia_a * ws.c[i] + w * u;
+                let mut y = big_u.transpose();
+                for r in 1..6 {
+                    for k in 0..r {
+                        let l_rk = f[(r, k)];
+                        for c in 0..6 {
+                            y[(r, c)] -= l_rk * y[(k, c)];
+                        }
+                    }
+                }
+                let mut lu = u;
+                for r in 1..6 {
+                    for k in 0..r {
+                        lu[r] -= f[(r, k)] * lu[k];
+                    }
+                }
+                let mut y_scaled = y;
+                for r in 0..6 {
+                    let inv_d = f[(r, r)];
+                    y_scaled.row_mut(r).scale_mut(inv_d);
+                    lu[r] *= inv_d;
+                }
+                let ia_a = ia - y.transpose() * y_scaled;
+                let pa_a = pa + ia_a * ws.c[i] + y.transpose() * lu;
                 let x = ws.x_up[i];
                 ws.ia[p] += x.tr_congruence(&ia_a);
                 ws.pa[p] += x.tr_apply_force(&pa_a);
             }
             ws.big_u[i] = big_u;
-            ws.d_inv[i] = d_inv;
+            ws.d_inv[i] = f;
             ws.u[i] = u;
             continue;
         }
@@ -256,7 +278,7 @@ fn inward_and_outward(
             continue;
         }
         if nd == 6 {
-            let qdd_i = ws.d_inv[i] * (ws.u[i] - ws.big_u[i].transpose() * a);
+            let qdd_i = ldl_solve(&ws.d_inv[i], 6, &(ws.u[i] - ws.big_u[i].transpose() * a));
             qdd[vr.clone()].copy_from_slice(qdd_i.as_slice());
             ws.a[i] = a + ws.s[i] * qdd_i;
             continue;
@@ -419,7 +441,8 @@ mod tests {
     fn multibody_aba_matches_crba_on_random_trees() {
         let mut rng = Rng::new(7);
         let mut worst = 0.0f64;
-        let mut kinds = [0usize; 5];
+        // fixed, revolute, universal, free, modal, and modal with six dofs (its own branch)
+        let mut kinds = [0usize; 6];
         for t in 0..50 {
             let n = 2 + rng.below(29);
             let mut model = rng.tree(n, t % 5 != 4, true, Vector3::new(0.3, -0.2, -9.81));
@@ -437,6 +460,8 @@ mod tests {
                     crate::multibody::JointKind::Free => 3,
                     crate::multibody::JointKind::Modal(_) => 4,
                 }] += 1;
+                kinds[5] +=
+                    usize::from(matches!(model.body(i).joint.kind, crate::multibody::JointKind::Modal(m) if m.n == 6));
             }
             let mut ws = Workspace::new(&model);
             for _ in 0..3 {
