@@ -2,11 +2,13 @@
 //! 1 kHz under 100 ms; a 1,000-run Monte Carlo under 2 minutes on 2 cores): one 100 s rigid flight
 //! at the default 1 ms step and at 2 ms (the step of the rigid Monte Carlo figure of
 //! docs/performance.md), and 10 s of the flexible launcher (20 segments, bending on; each 1 ms
-//! step cut in two by `Flight::step`), with the final gain table in the loop.
+//! step cut in two by `Flight::step`), and one 100 s flight of the modal launcher (three bending
+//! modes per plane, the load quadrature on 10 intervals) at 1 ms and at 2 ms, with the final gain
+//! table in the loop.
 //! `cargo bench -p synth --bench flight`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use models::sim::LauncherConfig;
+use models::sim::{LauncherConfig, Structure};
 use models::{Trajectory, Vehicle};
 use synth::design_file::Design;
 use synth::sim::{run, ModalAutopilot, RunSettings, Scenario};
@@ -21,13 +23,18 @@ fn benches(c: &mut Criterion) {
     let nominal = Scenario::bundled(0).unwrap();
     let mut g = c.benchmark_group("flight");
     g.sample_size(10);
-    for (name, segments, t_end_s, step_s) in
-        [("rigid_100s", 1, 100.0, 1e-3), ("rigid_100s_2ms", 1, 100.0, 2e-3), ("flex20_10s", 20, 11.0, 1e-3)]
-    {
+    let (chain, modal) = (Structure::SegmentChain, Structure::Modal { modes_per_plane: 3 });
+    for (name, segments, structure, t_end_s, step_s) in [
+        ("rigid_100s", 1, chain, 100.0, 1e-3),
+        ("rigid_100s_2ms", 1, chain, 100.0, 2e-3),
+        ("flex20_10s", 20, chain, 11.0, 1e-3),
+        ("modal_100s", 10, modal, 100.0, 1e-3),
+        ("modal_100s_2ms", 10, modal, 100.0, 2e-3),
+    ] {
         let settings = RunSettings {
             t_end_s,
             step_s,
-            launcher: LauncherConfig { segments, ..LauncherConfig::default() },
+            launcher: LauncherConfig { segments, structure, ..LauncherConfig::default() },
             ..RunSettings::default()
         };
         g.bench_function(name, |b| {
