@@ -50,7 +50,8 @@ pub struct ImuReading {
 pub struct FlightOutputs {
     pub altitude_m: f64,
     pub qbar_pa: f64,
-    /// Total incidence of the root segment (air-relative), rad.
+    /// Total incidence at the nose (air-relative; the chain's nose segment, the modal body's nose
+    /// section), rad.
     pub alpha_total_rad: f64,
     pub alpha_pitch_rad: f64,
     pub alpha_yaw_rad: f64,
@@ -330,9 +331,24 @@ impl<'v> Flight<'v> {
             ..FlightOutputs::default()
         };
         if with_angles && speed > 1.0 {
-            out.alpha_pitch_rad = air0_b[2].atan2(air0_b[0]);
-            out.alpha_yaw_rad = air0_b[1].atan2(air0_b[0]);
-            out.alpha_total_rad = air0_b[1].hypot(air0_b[2]).atan2(air0_b[0]);
+            // the incidence at the nose, in the nose section's axes: the chain's nose segment, or
+            // the modal body's nose section, deflected and turned with the modes
+            let air = match (&modal, &l.modal) {
+                (Some((n, _, q, qd)), Some(m)) => {
+                    let (phi, dphi) = m.nose.at(m.at);
+                    let (mut rate, mut turn) = (Vector3::zeros(), Vector3::zeros());
+                    for k in 0..*n {
+                        rate += Vector3::new(0.0, phi[k] * qd[n + k], phi[k] * qd[k]);
+                        turn += Vector3::new(0.0, dphi[k] * q[k], -dphi[k] * q[n + k]);
+                    }
+                    let a = air0_b + rate;
+                    a - turn.cross(&a)
+                }
+                _ => air0_b,
+            };
+            out.alpha_pitch_rad = air[2].atan2(air[0]);
+            out.alpha_yaw_rad = air[1].atan2(air[0]);
+            out.alpha_total_rad = air[1].hypot(air[2]).atan2(air[0]);
         }
         if self.aero_on && speed > 1.0 {
             // axial force on the nose segment

@@ -118,6 +118,9 @@ pub struct ModalBody {
     pub node: usize,
     pub pivot: StationShapes,
     pub imu: StationShapes,
+    /// The shapes at the nose (the reference body's origin), where the flight's incidence is read
+    /// (as on the segment chain's nose segment).
+    pub nose: StationShapes,
     /// The grid point of the modes in the model now.
     pub at: GridPoint,
 }
@@ -209,6 +212,7 @@ impl Launcher {
             Structure::Modal { modes_per_plane } => {
                 let table = ModalTable::build(vehicle, modes_per_plane, nozzle_k)?;
                 let (pivot, imu) = (table.station(pivot_station), table.station(imu_station));
+                let nose = table.station(chain.segments[0].start_m);
                 let at = table.locate(t_s);
                 let shapes =
                     table.joint_shapes(&pivot, at, config.bending_frequency_scale, config.bending_damping_scale);
@@ -219,7 +223,7 @@ impl Launcher {
                     Xform::translation(pivot_in_segment_m),
                     RigidInertia::new(0.0, Vector3::zeros(), Matrix3::zeros()),
                 )?;
-                Some(ModalBody { table, node, pivot, imu, at })
+                Some(ModalBody { table, node, pivot, imu, nose, at })
             }
         };
         let (nozzle_parent, nozzle_x_tree) = match &modal {
