@@ -1111,6 +1111,50 @@ fn validate_rigid_nominal_run_writes_metrics_history_and_figures() {
     assert!(run["indexes"]["consumption"].as_f64().unwrap() > 0.0);
 }
 
+/// The modal launcher (`--modal`: three bending modes per plane, the load quadrature on 10
+/// intervals) against the 12-segment chain on the gust run (scenario 4) over 1 to 60 s, through
+/// the gust at 48 to 52 s: both fly, and the maximum deflection, the maximum angular error and the
+/// maximum q·α agree within 5 % (measured 1.454 against 1.445 deg, 0.505 against 0.523 deg,
+/// 108.5 against 109.5 kPa deg; the 20-segment chain's angular error, 0.515 deg, is closer);
+/// metrics.json records the structure; `--modal` with 0 load intervals or with `--rigid` exits 2
+/// and writes nothing.
+#[test]
+fn validate_modal_launcher_flies_like_the_segment_chain() {
+    let table = final_table();
+    let fly = |name: &str, extra: &[&str]| {
+        let out = tmp(name);
+        let mut args = vec!["validate", "--gains", table.to_str().unwrap(), "--scenario", "4", "--t-start", "1"];
+        args.extend_from_slice(&["--t-end", "60", "--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        let o = synth(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+        m
+    };
+    let modal = fly("validate-modal", &["--modal", "--segments", "10"]);
+    let chain = fly("validate-chain12", &["--segments", "12"]);
+    assert_eq!((modal["modal"].as_bool(), chain["modal"].as_bool()), (Some(true), Some(false)));
+    for key in ["max_deflection_deg", "max_angular_error_deg", "max_qalpha_kpa_deg"] {
+        let get = |m: &serde_json::Value| m["runs"][0]["figures_of_merit"][key].as_f64().unwrap();
+        let (a, b) = (get(&modal), get(&chain));
+        assert!((a - b).abs() < 0.05 * b, "{key}: modal {a}, chain {b}");
+    }
+    for (extra, needle) in [
+        (&["--modal", "--segments", "0"][..], "--segments 0: with --modal"),
+        (&["--modal", "--rigid"][..], "cannot be used with"),
+    ] {
+        let out = tmp("validate-modal-bad");
+        let mut args = vec!["validate", "--gains", table.to_str().unwrap(), "--scenario", "0"];
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        let o = synth(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
+}
+
 /// A gain table with its sign reversed destabilises the rigid vehicle: the
 /// run is reported as failed, with the time and the cause, and no numbers.
 #[test]
