@@ -239,9 +239,23 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
 /// momentum are held to 1e-6 relative over 100 s. Started tumbling (body rates 0.05, 0.02,
 /// −0.03 rad/s) with bending rates in a first-mode shape. RK4 at 0.25 ms: measured, the energy
 /// drifts by 3.1e-7 (linearly in time: RK4's numerical damping of the oscillating joints); at the
-/// flight's 0.5 ms it drifts by 1.6e-6, the momenta by 1.4e-11 either way.
+/// flight's 0.5 ms it drifts by 1.6e-6, the momenta by 1.4e-11 either way. The same for the modal
+/// launcher (three modes per plane on the modal joint, their damping off too) at the flight's
+/// 1 ms: energy 2.1e-7, momenta 2.7e-13.
 #[test]
 fn sim_free_flexible_launcher_conserves_energy_and_momentum() {
+    use super::launcher::Structure;
+    let (e, l, p) = free_flight_drift(Structure::SegmentChain, 10, 2.5e-4);
+    println!("chain, 100 s free flight: energy {e:e}, angular momentum {l:e}, linear momentum {p:e}");
+    assert!(e <= 1e-6 && l <= 1e-6 && p <= 1e-6, "drift: energy {e:e}, L {l:e}, p {p:e}");
+    let (e, l, p) = free_flight_drift(Structure::Modal { modes_per_plane: 3 }, 10, 1e-3);
+    println!("modal, 100 s free flight: energy {e:e}, angular momentum {l:e}, linear momentum {p:e}");
+    assert!(e <= 1e-6 && l <= 1e-6 && p <= 1e-6, "drift: energy {e:e}, L {l:e}, p {p:e}");
+}
+
+/// The worst relative drifts of energy, angular and linear momentum over 100 s of free flight
+/// (the conditions of the test above) at step `h`.
+fn free_flight_drift(structure: super::launcher::Structure, segments: usize, h: f64) -> (f64, f64, f64) {
     use super::environment::Environment;
     use super::flight::Flight;
     use crate::multibody::energy::{kinetic_energy, potential_energy, spatial_momentum};
@@ -251,7 +265,8 @@ fn sim_free_flexible_launcher_conserves_energy_and_momentum() {
     let tr = Trajectory::integrate(&v).unwrap();
     let t0 = 55.0;
     let cfg = LauncherConfig {
-        segments: 10,
+        segments,
+        structure,
         bending_damping_scale: 0.0,
         nozzle: NozzleMount::Gimbal { omega_rad_s: 2.0 * std::f64::consts::PI * 15.0, damping_ratio: 0.0 },
         ..LauncherConfig::default()
@@ -287,21 +302,18 @@ fn sim_free_flexible_launcher_conserves_energy_and_momentum() {
     let (e0, l0, p0) = measure(&f, &x);
     assert!(e0 > 0.0 && l0.norm() > 0.0 && p0.norm() > 0.0);
     let mut rk = Rk4::new(x.len());
-    let h = 2.5e-4;
     let (mut worst_e, mut worst_l, mut worst_p) = (0.0_f64, 0.0_f64, 0.0_f64);
-    for k in 0..400_000 {
+    let steps = (100.0 / h).round() as usize;
+    for k in 0..steps {
         f.step(&mut rk, t0 + k as f64 * h, &mut x, h).unwrap();
-        if k % 4_000 == 3_999 {
+        if k % (steps / 100) == steps / 100 - 1 {
             let (e, l, p) = measure(&f, &x);
             worst_e = worst_e.max((e - e0).abs() / e0);
             worst_l = worst_l.max((l - l0).norm() / l0.norm());
             worst_p = worst_p.max((p - p0).norm() / p0.norm());
         }
     }
-    println!("100 s free flight: energy {worst_e:e}, angular momentum {worst_l:e}, linear momentum {worst_p:e}");
-    assert!(worst_e <= 1e-6, "energy drift {worst_e:e}");
-    assert!(worst_l <= 1e-6, "angular momentum drift {worst_l:e}");
-    assert!(worst_p <= 1e-6, "linear momentum drift {worst_p:e}");
+    (worst_e, worst_l, worst_p)
 }
 
 /// The chain's stiffest local modes rise as the propellant burns and turn overdamped: with the
