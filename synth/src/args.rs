@@ -457,6 +457,10 @@ pub struct CompareArgs {
     /// Flexible launcher instead: 20 rigid segments, bending on.
     #[arg(long)]
     pub flex: bool,
+    /// Flexible launcher as the modal body instead (three bending modes per plane, the load
+    /// quadrature on 10 intervals; docs/simulator.md): about ten times faster than `--flex`.
+    #[arg(long, conflicts_with_all = ["rigid", "flex"])]
+    pub modal: bool,
     /// Seed of the IMU measurement noise (the same seed gives the same table).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,

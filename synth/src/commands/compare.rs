@@ -31,6 +31,8 @@ const RATE_HZ: f64 = 50.0;
 const T_START_S: f64 = 1.0;
 /// Segments of the flexible launcher (as `synth validate`).
 const FLEX_SEGMENTS: usize = 20;
+/// Intervals of the modal launcher's load quadrature (`--modal`, as in docs/validation.md).
+const MODAL_LOAD_INTERVALS: usize = 10;
 /// The run of Figure 6-1.
 const AMPLIFIED_TORQUE_RUN: u32 = 8;
 
@@ -78,16 +80,24 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
     let settings = CampaignSettings {
         t_start_s: T_START_S,
         t_end_s: args.t_end,
-        rigid: !args.flex,
-        segments: FLEX_SEGMENTS,
-        structure: models::sim::Structure::SegmentChain,
+        rigid: !(args.flex || args.modal),
+        segments: if args.modal { MODAL_LOAD_INTERVALS } else { FLEX_SEGMENTS },
+        structure: if args.modal {
+            models::sim::Structure::Modal { modes_per_plane: models::sim::modal::MAX_MODES_PER_PLANE }
+        } else {
+            models::sim::Structure::SegmentChain
+        },
         step_s: synth::sim::run::DEFAULT_STEP_S,
         noise: (!args.no_noise).then(|| MeasurementNoise::tactical(args.seed)),
         keep_history: true,
     };
     let references = IndexReferences::default();
     let flown = fly_campaign(&vehicle, &tr, &autopilots, &scenarios, &settings, &references)?;
-    let plant = if settings.rigid { "rigid" } else { "flexible" };
+    let plant = match (settings.rigid, args.modal) {
+        (true, _) => "rigid",
+        (false, true) => "flexible, modal",
+        (false, false) => "flexible",
+    };
 
     let mut stage = Staging::new(&args.out)?;
     let map: Vec<IvcSeries> = autopilots.iter().zip(&flown).map(|(a, runs)| ivc_series(a.name(), runs)).collect();
@@ -139,10 +149,13 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
 /// The table, one row per run and autopilot (runs in order, RMC then NFLC).
 fn markdown(f: &CompareFile) -> String {
     let mut s = format!(
-        "Plant: {} launcher ({} segment{}), runs {} to {} s, flight software at {} Hz; measurement noise: {}.\n\n",
+        "Plant: {} launcher ({}), runs {} to {} s, flight software at {} Hz; measurement noise: {}.\n\n",
         f.plant,
-        f.segments,
-        if f.segments == 1 { "" } else { "s" },
+        if f.plant.contains("modal") {
+            format!("three bending modes per plane, {} load intervals", f.segments)
+        } else {
+            format!("{} segment{}", f.segments, if f.segments == 1 { "" } else { "s" })
+        },
         f.t_start_s,
         f.t_end_s,
         f.rate_hz,
