@@ -104,9 +104,7 @@ fn inward_and_outward(
                 let w = uk * d_inv;
                 let ia_a = ia - w * uk.transpose();
                 let pa_a = pa + ia_a * ws.c[i] + w * u;
-                let x = ws.x_up[i];
-                ws.ia[p] += x.tr_congruence(&ia_a);
-                ws.pa[p] += x.tr_apply_force(&pa_a);
+                hand_to_parent(ws, i, p, &ia_a, &pa_a);
             }
             ws.big_u[i].set_column(0, &uk);
             ws.d_inv[i][(0, 0)] = d_inv;
@@ -151,9 +149,7 @@ fn inward_and_outward(
                 let w = big_u * d_inv;
                 let ia_a = ia - w * big_u.transpose();
                 let pa_a = pa + ia_a * ws.c[i] + w * u;
-                let x = ws.x_up[i];
-                ws.ia[p] += x.tr_congruence(&ia_a);
-                ws.pa[p] += x.tr_apply_force(&pa_a);
+                hand_to_parent(ws, i, p, &ia_a, &pa_a);
             }
             ws.big_u[i].fixed_view_mut::<6, 2>(0, 0).copy_from(&big_u);
             ws.d_inv[i].fixed_view_mut::<2, 2>(0, 0).copy_from(&d_inv);
@@ -199,9 +195,7 @@ fn inward_and_outward(
                 }
                 let ia_a = ia - y.transpose() * y_scaled;
                 let pa_a = pa + ia_a * ws.c[i] + y.transpose() * lu;
-                let x = ws.x_up[i];
-                ws.ia[p] += x.tr_congruence(&ia_a);
-                ws.pa[p] += x.tr_apply_force(&pa_a);
+                hand_to_parent(ws, i, p, &ia_a, &pa_a);
             }
             ws.big_u[i] = big_u;
             ws.d_inv[i] = f;
@@ -240,9 +234,7 @@ fn inward_and_outward(
                 pa_a += big_u.column(k) * dinv_u;
             }
             pa_a += ia_a * ws.c[i];
-            let x = ws.x_up[i];
-            ws.ia[p] += x.tr_congruence(&ia_a);
-            ws.pa[p] += x.tr_apply_force(&pa_a);
+            hand_to_parent(ws, i, p, &ia_a, &pa_a);
         }
         ws.big_u[i] = big_u;
         ws.d_inv[i] = d_inv;
@@ -300,6 +292,14 @@ fn inward_and_outward(
         ws.a[i] = a;
     }
     Ok(())
+}
+
+/// Pass 2's hand-over from body `i` to its parent `p`: `IA_p += Xupᵀ Ia Xup`, `pA_p += Xupᵀ pa`.
+#[inline]
+fn hand_to_parent(ws: &mut Workspace, i: usize, p: usize, ia_a: &Matrix6<f64>, pa_a: &Force) {
+    let x = ws.x_up[i];
+    ws.ia[p] += x.tr_congruence(ia_a);
+    ws.pa[p] += x.tr_apply_force(pa_a);
 }
 
 /// Inverse of the symmetric positive-definite top-left `n × n` block of `d`

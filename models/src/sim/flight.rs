@@ -335,14 +335,9 @@ impl<'v> Flight<'v> {
             // the modal body's nose section, deflected and turned with the modes
             let air = match (&modal, &l.modal) {
                 (Some((n, _, q, qd)), Some(m)) => {
-                    let (phi, dphi) = m.nose.at(m.at);
-                    let (mut rate, mut turn) = (Vector3::zeros(), Vector3::zeros());
-                    for k in 0..*n {
-                        rate += Vector3::new(0.0, phi[k] * qd[n + k], phi[k] * qd[k]);
-                        turn += Vector3::new(0.0, dphi[k] * q[k], -dphi[k] * q[n + k]);
-                    }
-                    let a = air0_b + rate;
-                    a - turn.cross(&a)
+                    let s = m.nose.section_motion(m.at, *n, q, qd);
+                    let a = air0_b + s.deflection_rate;
+                    a - s.turn.cross(&a)
                 }
                 _ => air0_b,
             };
@@ -477,21 +472,12 @@ impl<'v> Flight<'v> {
             let model = &self.launcher.model;
             let (qr, vr) = (model.q_range(m.node), model.v_range(m.node));
             let (q, qd) = (&x[qr], &x[nq + vr.start..nq + vr.end]);
-            let n = m.table.modes_per_plane;
-            let (phi, dphi) = m.imu.at(m.at);
-            let (mut ty, mut tz, mut ty_dot, mut tz_dot, mut defl_rate) = (0.0, 0.0, 0.0, 0.0, Vector3::zeros());
-            for k in 0..n {
-                ty += dphi[k] * q[k];
-                tz -= dphi[k] * q[n + k];
-                ty_dot += dphi[k] * qd[k];
-                tz_dot -= dphi[k] * qd[n + k];
-                defl_rate += Vector3::new(0.0, phi[k] * qd[n + k], phi[k] * qd[k]);
-            }
-            let rz = crate::multibody::spatial::axis_angle(&Vector3::z(), tz);
-            let turn = crate::multibody::spatial::axis_angle(&Vector3::y(), ty) * rz;
-            let w_rel = rz.transpose() * Vector3::y() * ty_dot + Vector3::z() * tz_dot;
+            let s = m.imu.section_motion(m.at, m.table.modes_per_plane, q, qd);
+            let rz = crate::multibody::spatial::axis_angle(&Vector3::z(), s.turn[2]);
+            let turn = crate::multibody::spatial::axis_angle(&Vector3::y(), s.turn[1]) * rz;
+            let w_rel = rz.transpose() * Vector3::y() * s.turn_rate[1] + Vector3::z() * s.turn_rate[2];
             w = turn.transpose() * w + w_rel;
-            u = turn.transpose() * (u + defl_rate);
+            u = turn.transpose() * (u + s.deflection_rate);
             r *= turn;
         }
         let [phi, theta, psi] = euler_from_rotation(&r);
@@ -681,12 +667,10 @@ mod tests {
         let (mut force, mut moment, mut tau) = (Vector3::zeros(), Vector3::zeros(), [0.0; 6]);
         for (_, points) in &f.load_points {
             for p in points {
-                let (phi, dphi) = m.table.station(p.eta_m).at(m.at);
-                let (mut rate, mut turn) = (Vector3::zeros(), Vector3::zeros());
-                for k in 0..3 {
-                    rate += Vector3::new(0.0, phi[k] * v_m[3 + k], phi[k] * v_m[k]);
-                    turn += Vector3::new(0.0, dphi[k] * q_m[k], -dphi[k] * q_m[3 + k]);
-                }
+                let station = m.table.station(p.eta_m);
+                let (phi, _) = station.at(m.at);
+                let s = station.section_motion(m.at, 3, &q_m, &v_m);
+                let (rate, turn) = (s.deflection_rate, s.turn);
                 let r = Vector3::new(p.x_m, 0.0, 0.0);
                 let air = air0 + w.cross(&r) + rate;
                 let across = air - turn.cross(&air);

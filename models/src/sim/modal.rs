@@ -71,6 +71,31 @@ impl StationShapes {
     }
 }
 
+/// How a station's section moves with the modes (module doc's planes and signs), in the
+/// reference body's axes: its deflection rate `ẇ`, its turn `(0, θy, θz)` and the turn's rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionMotion {
+    pub deflection_rate: Vector3<f64>,
+    pub turn: Vector3<f64>,
+    pub turn_rate: Vector3<f64>,
+}
+
+impl StationShapes {
+    /// The section's motion at grid point `at` for the modal coordinates `q` and rates `qd`
+    /// (`[pitch 1..n, yaw 1..n]`).
+    pub fn section_motion(&self, at: GridPoint, n: usize, q: &[f64], qd: &[f64]) -> SectionMotion {
+        let (phi, dphi) = self.at(at);
+        let mut m =
+            SectionMotion { deflection_rate: Vector3::zeros(), turn: Vector3::zeros(), turn_rate: Vector3::zeros() };
+        for k in 0..n {
+            m.deflection_rate += Vector3::new(0.0, phi[k] * qd[n + k], phi[k] * qd[k]);
+            m.turn += Vector3::new(0.0, dphi[k] * q[k], -dphi[k] * q[n + k]);
+            m.turn_rate += Vector3::new(0.0, dphi[k] * qd[k], -dphi[k] * qd[n + k]);
+        }
+        m
+    }
+}
+
 fn lerp(v: &[[f64; MAX_MODES_PER_PLANE]], at: GridPoint) -> [f64; MAX_MODES_PER_PLANE] {
     let (a, b) = (v[at.i], v[(at.i + 1).min(v.len() - 1)]);
     std::array::from_fn(|k| a[k] + at.w * (b[k] - a[k]))
