@@ -71,6 +71,22 @@ fn sim_launcher_mass_properties_match_the_data_file() {
         let m = l.mass_kg();
         println!("T={t}: mass {m} data {}", mp.mass_kg);
         assert!((m - mp.mass_kg).abs() < 0.005 * mp.mass_kg);
+        // the modal launcher (its reference body one segment of the same beam, the massless
+        // node, the same nozzle) has the chain's mass and centre of mass, built at lift-off and
+        // burnt to T as in flight
+        let cfg = LauncherConfig {
+            structure: super::launcher::Structure::Modal { modes_per_plane: 3 },
+            ..LauncherConfig::default()
+        };
+        let mut modal = Launcher::build(&v, 0.0, cfg, Vector3::zeros()).unwrap();
+        modal.update_mass(&v, t).unwrap();
+        assert!((modal.mass_kg() - m).abs() < 1e-9 * m, "modal {} chain {m}", modal.mass_kg());
+        let com = |l: &Launcher| {
+            let mut ws = crate::multibody::Workspace::new(&l.model);
+            crate::multibody::center_of_mass(&l.model, &mut ws, &l.model.neutral_q()).unwrap().1
+        };
+        let (c_modal, c_chain) = (com(&modal), com(&l));
+        assert!((c_modal - c_chain).norm() < 1e-9 * (1.0 + c_chain.norm()), "{c_modal:?} vs {c_chain:?}");
     }
 }
 
