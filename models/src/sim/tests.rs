@@ -447,4 +447,19 @@ fn sim_modal_launcher_frequencies_match_the_beam_within_2_percent() {
             assert!(err.iter().all(|e| e.abs() < 0.02), "T = {t}: {err:?}");
         }
     }
+    // In flight (the nozzle on its servo gimbal, frequencies raised 20 % as the campaign's
+    // extreme draws) the spectral radius is the third mode's and the servo's: h·ρ stays within
+    // RK4's margin (`RK4_STABLE_H_RHO`) at 4 ms, where the 20-segment chain needs 0.25 ms late in
+    // the burn. Measured: 134, 152, 190 and 206 rad/s at 5, 55, 95 and 107 s.
+    for &t in &[5.0, 55.0, 95.0, 107.0] {
+        let cfg = LauncherConfig {
+            structure: Structure::Modal { modes_per_plane: 3 },
+            bending_frequency_scale: 1.2,
+            ..LauncherConfig::default()
+        };
+        let l = Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap();
+        let rho = super::modes::chain_spectral_radius_rad_s(&l).unwrap();
+        println!("modal in flight T={t}: spectral radius {rho:.1} rad/s");
+        assert!(4e-3 * rho < super::flight::RK4_STABLE_H_RHO, "T = {t}: ρ = {rho}");
+    }
 }
