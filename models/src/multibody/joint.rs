@@ -91,6 +91,14 @@ impl Default for ModalShapes {
     }
 }
 
+/// The modal joint's turn: `R = R_y(θy) R_z(θz)` (child axes to joint axes), and the Y axis
+/// in child axes, `R_zᵀ y`, so that the turn's angular velocity in child axes is
+/// `R_zᵀ y θ̇y + z θ̇z`. The simulator turns the modal body's IMU section the same way.
+pub fn turn_y_then_z(theta_y: f64, theta_z: f64) -> (Matrix3<f64>, Vector3<f64>) {
+    let rz = axis_angle(&Vector3::z(), theta_z);
+    (axis_angle(&Vector3::y(), theta_y) * rz, rz.transpose() * Vector3::y())
+}
+
 impl ModalShapes {
     /// The node's turns (about Y, about Z) and translation at modal coordinates `q`.
     fn deformation(&self, q: &[f64]) -> (f64, f64, Vector3<f64>) {
@@ -275,11 +283,9 @@ impl Joint {
                 // The universal joint's turn (axes Y then Z) after the translation d(q):
                 // ω_rel = R_zᵀ y θ̇y + z θ̇z, and the node origin moves with Rᵀ ḋ in child axes.
                 let (ty, tz, d) = m.deformation(q);
-                let (y, z) = (Vector3::y(), Vector3::z());
-                let rz = axis_angle(&z, tz);
-                let r = axis_angle(&y, ty) * rz;
+                let z = Vector3::z();
+                let (r, y_child) = turn_y_then_z(ty, tz);
                 *x_j = Xform::from_pose(r, d);
-                let y_child = rz.transpose() * y;
                 let (mut w_rel, mut d_dot) = (Vector3::zeros(), Vector3::zeros());
                 let (mut ty_dot, mut tz_dot) = (0.0, 0.0);
                 for k in 0..m.n {

@@ -473,9 +473,8 @@ impl<'v> Flight<'v> {
             let (qr, vr) = (model.q_range(m.node), model.v_range(m.node));
             let (q, qd) = (&x[qr], &x[nq + vr.start..nq + vr.end]);
             let s = m.imu.section_motion(m.at, m.table.modes_per_plane, q, qd);
-            let rz = crate::multibody::spatial::axis_angle(&Vector3::z(), s.turn[2]);
-            let turn = crate::multibody::spatial::axis_angle(&Vector3::y(), s.turn[1]) * rz;
-            let w_rel = rz.transpose() * Vector3::y() * s.turn_rate[1] + Vector3::z() * s.turn_rate[2];
+            let (turn, y_section) = crate::multibody::joint::turn_y_then_z(s.turn[1], s.turn[2]);
+            let w_rel = y_section * s.turn_rate[1] + Vector3::z() * s.turn_rate[2];
             w = turn.transpose() * w + w_rel;
             u = turn.transpose() * (u + s.deflection_rate);
             r *= turn;
