@@ -13,7 +13,7 @@ use anyhow::Result;
 use serde::Serialize;
 use synth::gains::GainSchedule;
 use synth::nflc::{Nflc, NflcConfig};
-use synth::sim::campaign::TABLE_HEADER;
+use synth::sim::campaign::{flexible_structure, TABLE_HEADER};
 use synth::sim::history::{six_panels, to_csv};
 use synth::sim::ivc_map::{ivc_series, IvcSeries};
 use synth::sim::{
@@ -82,22 +82,14 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
         t_end_s: args.t_end,
         rigid: !(args.flex || args.modal),
         segments: if args.modal { MODAL_LOAD_INTERVALS } else { FLEX_SEGMENTS },
-        structure: if args.modal {
-            models::sim::Structure::Modal { modes_per_plane: models::sim::modal::MAX_MODES_PER_PLANE }
-        } else {
-            models::sim::Structure::SegmentChain
-        },
+        structure: flexible_structure(args.modal),
         step_s: synth::sim::run::DEFAULT_STEP_S,
         noise: (!args.no_noise).then(|| MeasurementNoise::tactical(args.seed)),
         keep_history: true,
     };
     let references = IndexReferences::default();
     let flown = fly_campaign(&vehicle, &tr, &autopilots, &scenarios, &settings, &references)?;
-    let plant = match (settings.rigid, args.modal) {
-        (true, _) => "rigid",
-        (false, true) => "flexible, modal",
-        (false, false) => "flexible",
-    };
+    let plant = settings.plant();
 
     let mut stage = Staging::new(&args.out)?;
     let map: Vec<IvcSeries> = autopilots.iter().zip(&flown).map(|(a, runs)| ivc_series(a.name(), runs)).collect();

@@ -8,14 +8,13 @@ use std::fmt::Write as _;
 
 use analysis::plot::{panels, Format};
 use anyhow::Result;
-use models::sim::Structure;
 use models::{Trajectory, Vehicle};
 use serde::Serialize;
 use std::sync::Mutex;
 use synth::gains::GainSchedule;
 use synth::nflc::{Nflc, NflcConfig};
 use synth::progress::Progress;
-use synth::sim::campaign::TABLE_HEADER;
+use synth::sim::campaign::{flexible_structure, TABLE_HEADER};
 use synth::sim::history::{six_panels, to_csv};
 use synth::sim::monte_carlo::{
     dispersed_scenario, markdown as monte_carlo_markdown, run_seed, CampaignId, Dispersions, MonteCarloFile,
@@ -149,11 +148,7 @@ fn campaign_settings(args: &ValidateArgs, noise: Option<MeasurementNoise>, keep_
         t_end_s: args.t_end,
         rigid: args.rigid,
         segments: args.segments,
-        structure: if args.modal {
-            Structure::Modal { modes_per_plane: models::sim::modal::MAX_MODES_PER_PLANE }
-        } else {
-            Structure::SegmentChain
-        },
+        structure: flexible_structure(args.modal),
         step_s: args.step_ms * 1e-3,
         noise,
         keep_history,
@@ -197,18 +192,7 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
         let stem = format!("run{}", r.scenario);
         stage.write(&format!("{stem}.csv"), to_csv(&r.history).as_bytes())?;
         if r.history.len() >= 2 {
-            let title = format!(
-                "Run {}: {} ({})",
-                r.scenario,
-                r.name,
-                if args.rigid {
-                    "rigid"
-                } else if args.modal {
-                    "flexible, modal"
-                } else {
-                    "flexible"
-                }
-            );
+            let title = format!("Run {}: {} ({})", r.scenario, r.name, settings.plant());
             for (ext, format) in [("png", Format::Png), ("svg", Format::Svg)] {
                 let p = stage.path(&format!("{stem}.{ext}"));
                 panels(&p, format, &title, 3, 2, &six_panels(&r.history))?;

@@ -72,7 +72,27 @@ pub struct CampaignSettings {
     pub keep_history: bool,
 }
 
+/// The flexible body a command's `--modal` flag asks for: the modal body with three bending modes
+/// per plane, or the segment chain.
+pub fn flexible_structure(modal: bool) -> Structure {
+    if modal {
+        Structure::Modal { modes_per_plane: models::sim::modal::MAX_MODES_PER_PLANE }
+    } else {
+        Structure::SegmentChain
+    }
+}
+
 impl CampaignSettings {
+    /// The plant as the tables and figures name it: `rigid`, `flexible` (the segment chain) or
+    /// `flexible, modal`.
+    pub fn plant(&self) -> &'static str {
+        match (self.rigid, self.structure) {
+            (true, _) => "rigid",
+            (false, Structure::Modal { .. }) => "flexible, modal",
+            (false, Structure::SegmentChain) => "flexible",
+        }
+    }
+
     /// The launcher's segments as flown.
     pub fn segments_flown(&self) -> usize {
         if self.rigid {
