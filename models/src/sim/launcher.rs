@@ -17,6 +17,8 @@
 //! of the electromechanical actuators, whose own second-order dynamics,
 //! stroke and rate limits are integrated by the caller (`super::actuator`).
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix3, Vector3};
 
 use super::modal::{GridPoint, ModalTable, StationShapes};
@@ -97,7 +99,8 @@ pub struct Launcher {
     pub nozzle_mass_kg: f64,
     pub nozzle_cg_aft_of_pivot_m: f64,
     pub nozzle_pitch_inertia_kg_m2: f64,
-    /// Stiffness-proportional structural damping factor β (c = β k), s.
+    /// Stiffness-proportional structural damping factor β (c = β k) of the segment chain's
+    /// joints, s; 0 for the modal body, whose modes carry their own damping ratios.
     pub beta_s: f64,
     /// Coefficients of the stiffness calibration profile (`modes::calibrate_stiffness`).
     pub stiffness_profile: [f64; 3],
@@ -113,7 +116,9 @@ pub struct Launcher {
 /// nozzle, and the shapes at the pivot and the IMU.
 #[derive(Debug, Clone)]
 pub struct ModalBody {
-    pub table: ModalTable,
+    /// The modes over the flight, shared by every build that was given the same table
+    /// ([`Launcher::build_sharing`]).
+    pub table: Arc<ModalTable>,
     /// Body index of the pivot node (massless, on the modal joint from the launcher).
     pub node: usize,
     pub pivot: StationShapes,
@@ -157,6 +162,35 @@ impl Launcher {
         config: LauncherConfig,
         gravity_m_s2: Vector3<f64>,
     ) -> Result<Self, SimError> {
+        Self::build_sharing(vehicle, t_s, config, gravity_m_s2, None)
+    }
+
+    /// The modal table a build of `config` needs ([`Structure::Modal`]; `None` for the segment
+    /// chain). It depends on the vehicle alone, not on the flight time or the dispersions (those
+    /// scale the table's modes as each build reads them), so a campaign computes it once and
+    /// hands it to every run's [`Self::build_sharing`]: 23 modal analyses, about 9 ms, saved
+    /// per run.
+    pub fn modal_table(vehicle: &Vehicle, config: &LauncherConfig) -> Result<Option<Arc<ModalTable>>, SimError> {
+        let Structure::Modal { modes_per_plane } = config.structure else {
+            return Ok(None);
+        };
+        let (t0, _) = vehicle.time_range_s();
+        let beam = beam_at(vehicle, t0).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
+        let nozzle_k = nozzle_point_mass(vehicle, &beam)?;
+        Ok(Some(Arc::new(ModalTable::build(vehicle, modes_per_plane, nozzle_k)?)))
+    }
+
+    /// [`Self::build`] with the modal table given (from [`Self::modal_table`] of the same vehicle
+    /// and structure) instead of computed. A table that cannot be this vehicle's (another number
+    /// of modes, another nozzle point mass or time grid), or a table given to a segment chain, is
+    /// refused.
+    pub fn build_sharing(
+        vehicle: &Vehicle,
+        t_s: f64,
+        config: LauncherConfig,
+        gravity_m_s2: Vector3<f64>,
+        table: Option<Arc<ModalTable>>,
+    ) -> Result<Self, SimError> {
         vehicle.check_time(t_s)?;
         if config.segments == 0 || config.segments > 400 {
             return Err(SimError::Config(format!("segments = {} (1 to 400)", config.segments)));
@@ -180,13 +214,21 @@ impl Launcher {
         let s2 = config.bending_frequency_scale.powi(2);
         chain.joint_stiffness_n_m_rad.iter_mut().for_each(|k| *k *= s2);
         // damping: c = β k with β = 2 ζ₁ / ω₁ (ζ₁ of the data file at ω₁ of the
-        // beam, both scaled by the dispersions); higher modes get ζ ω/ω₁.
-        let modes = crate::flex::bending_modes(vehicle, t_s)?;
-        let (omega1, zeta1) = modes
-            .first()
-            .map(|m| (m.omega_rad_s * config.bending_frequency_scale, m.damping_ratio * config.bending_damping_scale))
-            .unwrap_or((1.0, 0.0));
-        let beta_s = 2.0 * zeta1 / omega1;
+        // beam, both scaled by the dispersions); higher modes get ζ ω/ω₁. The modal body has no
+        // chain joints to damp (one reference segment).
+        let beta_s = match config.structure {
+            Structure::SegmentChain => {
+                let modes = crate::flex::bending_modes(vehicle, t_s)?;
+                let (omega1, zeta1) = modes
+                    .first()
+                    .map(|m| {
+                        (m.omega_rad_s * config.bending_frequency_scale, m.damping_ratio * config.bending_damping_scale)
+                    })
+                    .unwrap_or((1.0, 0.0));
+                2.0 * zeta1 / omega1
+            }
+            Structure::Modal { .. } => 0.0,
+        };
 
         let mut model = MultibodyModel::new(gravity_m_s2);
         let (y, z) = (Vector3::y(), Vector3::z());
@@ -207,10 +249,19 @@ impl Launcher {
         let pivot_segment = segment_of(&chain, pivot_station);
         let pivot_in_segment_m = Vector3::new(chain.segments[pivot_segment].start_m - pivot_station, 0.0, 0.0);
         let imu_station = vehicle.geometry.imu_station_m;
-        let modal = match config.structure {
-            Structure::SegmentChain => None,
-            Structure::Modal { modes_per_plane } => {
-                let table = ModalTable::build(vehicle, modes_per_plane, nozzle_k)?;
+        let modal = match (config.structure, table) {
+            (Structure::SegmentChain, None) => None,
+            (Structure::SegmentChain, Some(_)) => {
+                return Err(SimError::Config("a modal table was given to a segment-chain launcher".into()))
+            }
+            (Structure::Modal { modes_per_plane }, table) => {
+                let table = match table {
+                    Some(t) => {
+                        t.check_matches(vehicle, modes_per_plane, nozzle_k)?;
+                        t
+                    }
+                    None => Arc::new(ModalTable::build(vehicle, modes_per_plane, nozzle_k)?),
+                };
                 let (pivot, imu) = (table.station(pivot_station), table.station(imu_station));
                 let nose = table.station(chain.segments[0].start_m);
                 let at = table.locate(t_s);

@@ -47,6 +47,8 @@ pub struct ModalTable {
     modes: Vec<Vec<BendingMode>>,
     /// +1 or −1 per grid time and mode (sign continuity).
     signs: Vec<[f64; MAX_MODES_PER_PLANE]>,
+    /// The beam's point mass left out (the nozzle's).
+    nozzle_k: usize,
 }
 
 /// A mode's shape and slope at one station on every grid time.
@@ -131,6 +133,7 @@ impl ModalTable {
             damping_ratio: std::array::from_fn(|k| flex.damping_ratio.get(k).copied().unwrap_or(0.0)),
             modes: Vec::new(),
             signs: Vec::new(),
+            nozzle_k,
         };
         for &t in &times_s {
             let mut beam =
@@ -157,6 +160,23 @@ impl ModalTable {
             table.times_s.push(t);
         }
         Ok(table)
+    }
+
+    /// Whether this table can be the one [`Self::build`] makes for `vehicle`, `modes_per_plane`
+    /// and `nozzle_k`: the same modes, point mass and time grid (a table handed to a build that
+    /// did not compute it; the beam's content itself is not compared).
+    pub fn check_matches(&self, vehicle: &Vehicle, modes_per_plane: usize, nozzle_k: usize) -> Result<(), SimError> {
+        let (t0, t1) = vehicle.time_range_s();
+        let (first, last) = (self.times_s.first().copied(), self.times_s.last().copied());
+        if self.modes_per_plane != modes_per_plane || self.nozzle_k != nozzle_k || first != Some(t0) || last != Some(t1)
+        {
+            return Err(SimError::Config(format!(
+                "the modal table given ({} modes per plane, point mass {} left out, {:?} to {:?} s) is not this \
+                 launcher's ({modes_per_plane} modes per plane, point mass {nozzle_k}, {t0} to {t1} s)",
+                self.modes_per_plane, self.nozzle_k, first, last
+            )));
+        }
+        Ok(())
     }
 
     /// Where flight time `t_s` falls (held at the ends).

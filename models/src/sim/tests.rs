@@ -463,3 +463,40 @@ fn sim_modal_launcher_frequencies_match_the_beam_within_2_percent() {
         assert!(4e-3 * rho < super::flight::RK4_STABLE_H_RHO, "T = {t}: ρ = {rho}");
     }
 }
+
+/// A modal launcher built on a campaign's shared table (`Launcher::modal_table`, then
+/// `build_sharing`) is the launcher `build` makes: the same node joint after the build and after
+/// the burn to another grid interval, with the dispersions applied, and the same frequencies to
+/// the last bit. A table that is not the build's (another number of modes), or one handed to a
+/// segment chain, is refused with what differs.
+#[test]
+fn sim_modal_launcher_on_a_shared_table_is_the_launcher_build_makes() {
+    use super::launcher::Structure;
+    let v = Vehicle::embedded().unwrap();
+    let cfg = LauncherConfig {
+        structure: Structure::Modal { modes_per_plane: 3 },
+        bending_frequency_scale: 0.85,
+        bending_damping_scale: 0.8,
+        ..LauncherConfig::default()
+    };
+    let shared = Launcher::modal_table(&v, &cfg).unwrap().expect("a modal structure has a table");
+    let mut own = Launcher::build(&v, 20.0, cfg, Vector3::zeros()).unwrap();
+    let mut on_shared = Launcher::build_sharing(&v, 20.0, cfg, Vector3::zeros(), Some(shared.clone())).unwrap();
+    let node = own.modal.as_ref().unwrap().node;
+    for t in [20.0, 63.0] {
+        own.update_mass(&v, t).unwrap();
+        on_shared.update_mass(&v, t).unwrap();
+        assert_eq!(own.model.body(node).joint, on_shared.model.body(node).joint, "T = {t}");
+        let (a, b) = (bending_frequencies_rad_s(&own, 3).unwrap(), bending_frequencies_rad_s(&on_shared, 3).unwrap());
+        assert_eq!(a, b, "T = {t}");
+    }
+    assert!(std::sync::Arc::ptr_eq(&on_shared.modal.as_ref().unwrap().table, &shared));
+    let two = LauncherConfig { structure: Structure::Modal { modes_per_plane: 2 }, ..cfg };
+    let other = Launcher::modal_table(&v, &two).unwrap();
+    let e = Launcher::build_sharing(&v, 20.0, cfg, Vector3::zeros(), other).unwrap_err().to_string();
+    assert!(e.contains("2 modes per plane") && e.contains("not this launcher's"), "{e}");
+    let chain = LauncherConfig { structure: Structure::SegmentChain, ..cfg };
+    assert!(Launcher::modal_table(&v, &chain).unwrap().is_none());
+    let e = Launcher::build_sharing(&v, 20.0, chain, Vector3::zeros(), Some(shared)).unwrap_err().to_string();
+    assert!(e.contains("segment-chain"), "{e}");
+}

@@ -12,15 +12,16 @@
 //! draws').
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
-use models::sim::{LauncherConfig, SimError, Structure};
+use models::sim::modal::ModalTable;
+use models::sim::{Launcher, LauncherConfig, SimError, Structure};
 use models::{Trajectory, Vehicle};
 use serde::Serialize;
 
 use super::imu_noise::MeasurementNoise;
 use super::metrics::{figure_values, figures_of_merit, indexes, FiguresOfMerit, IndexReferences, Indexes};
-use super::run::{run, RunSettings, RunStatus, Sample};
+use super::run::{run_sharing, RunSettings, RunStatus, Sample};
 use super::scenario::Scenario;
 use super::splitmix64::derive_seed;
 use super::ModalAutopilot;
@@ -165,6 +166,11 @@ pub fn fly_campaign_with_progress(
     let jobs: Vec<(usize, usize)> =
         (0..autopilots.len()).flat_map(|a| (0..scenarios.len()).map(move |s| (a, s))).collect();
     let slots: Vec<Mutex<Option<Result<RunRecord, SimError>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    // the modal table depends on the vehicle and the structure only: one for every run
+    let modal_table = match scenarios.first() {
+        Some(s) => Launcher::modal_table(vehicle, &settings.run_settings(s).launcher)?,
+        None => None,
+    };
     let next = AtomicUsize::new(0);
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).clamp(1, jobs.len().max(1));
     std::thread::scope(|scope| {
@@ -172,7 +178,8 @@ pub fn fly_campaign_with_progress(
             scope.spawn(|| loop {
                 let j = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&(a, s)) = jobs.get(j) else { break };
-                let record = fly_one(vehicle, nominal, &autopilots[a], &scenarios[s], settings, references);
+                let record =
+                    fly_one(vehicle, modal_table.clone(), nominal, &autopilots[a], &scenarios[s], settings, references);
                 *slots[j].lock().expect("no panic while holding the slot") = Some(record);
                 run_done();
             });
@@ -187,6 +194,7 @@ pub fn fly_campaign_with_progress(
 
 fn fly_one(
     vehicle: &Vehicle,
+    modal_table: Option<Arc<ModalTable>>,
     nominal: &Trajectory,
     autopilot: &AutopilotPrototype,
     scenario: &Scenario,
@@ -194,7 +202,8 @@ fn fly_one(
     references: &IndexReferences,
 ) -> Result<RunRecord, SimError> {
     let mut ap = autopilot.instance();
-    let res = run(vehicle, nominal, scenario.environment(), ap.as_mut(), &settings.run_settings(scenario))?;
+    let run_settings = settings.run_settings(scenario);
+    let res = run_sharing(vehicle, modal_table, nominal, scenario.environment(), ap.as_mut(), &run_settings)?;
     let (fom, idx) = match (&res.status, figures_of_merit(&res.history)) {
         (RunStatus::Ok, Some(f)) => (Some(f), Some(indexes(&f, references))),
         _ => (None, None),

@@ -7,7 +7,10 @@
 //! With `measurement_noise` set, the autopilot reads noisy measurements
 //! (`imu_noise`); the history records the true state.
 
+use std::sync::Arc;
+
 use models::multibody::Rk4;
+use models::sim::modal::ModalTable;
 use models::sim::{Environment, Flight, Launcher, LauncherConfig};
 use models::{Trajectory, Vehicle};
 use nalgebra::Vector3;
@@ -95,8 +98,21 @@ pub fn run(
     autopilot: &mut dyn Autopilot,
     settings: &RunSettings,
 ) -> Result<RunResult, models::sim::SimError> {
+    run_sharing(vehicle, None, nominal, env, autopilot, settings)
+}
+
+/// [`run`] with the modal launcher's table given ([`Launcher::modal_table`] of the same vehicle
+/// and `settings.launcher`), as a campaign shares it among its runs; `None` computes it.
+pub fn run_sharing(
+    vehicle: &Vehicle,
+    modal_table: Option<Arc<ModalTable>>,
+    nominal: &Trajectory,
+    env: Environment,
+    autopilot: &mut dyn Autopilot,
+    settings: &RunSettings,
+) -> Result<RunResult, models::sim::SimError> {
     let t0 = settings.t_start_s;
-    let launcher = Launcher::build(vehicle, t0, settings.launcher, Vector3::zeros())?;
+    let launcher = Launcher::build_sharing(vehicle, t0, settings.launcher, Vector3::zeros(), modal_table)?;
     let mut flight = Flight::new(vehicle, launcher, env);
     let mut x = flight.initial_state(nominal, t0);
     let mut rk = Rk4::new(x.len());
