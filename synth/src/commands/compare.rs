@@ -129,7 +129,7 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
             .collect(),
         ivc_map: map,
     };
-    let table = markdown(&file);
+    let table = markdown(&file, &settings.plant_detail());
     stage.write_json("compare.json", &file)?;
     stage.write("compare.md", table.as_bytes())?;
     let written = stage.commit()?;
@@ -139,15 +139,11 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
 }
 
 /// The table, one row per run and autopilot (runs in order, RMC then NFLC).
-fn markdown(f: &CompareFile) -> String {
+/// `plant_detail`: [`CampaignSettings::plant_detail`] of the campaign flown.
+fn markdown(f: &CompareFile, plant_detail: &str) -> String {
     let mut s = format!(
-        "Plant: {} launcher ({}), runs {} to {} s, flight software at {} Hz; measurement noise: {}.\n\n",
+        "Plant: {} launcher ({plant_detail}), runs {} to {} s, flight software at {} Hz; measurement noise: {}.\n\n",
         f.plant,
-        if f.plant.contains("modal") {
-            format!("three bending modes per plane, {} load intervals", f.segments)
-        } else {
-            format!("{} segment{}", f.segments, if f.segments == 1 { "" } else { "s" })
-        },
         f.t_start_s,
         f.t_end_s,
         f.rate_hz,

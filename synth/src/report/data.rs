@@ -10,6 +10,7 @@ use super::document::{Block, Cell, Column, Document, Figure, Section, Table, Wor
 use super::inputs::{MuResults, ValidationResults};
 use crate::closed_loop::ClosedLoopMetrics;
 use crate::gains::{GainSchedule, ScheduleSource};
+use crate::sim::campaign::{plant_name, structure_detail};
 use crate::sim::RunStatus;
 
 /// Loop-at-a-time margins at one actuator input, the other loop closed.
@@ -565,13 +566,16 @@ impl ReportData {
                 let r = &v.results;
                 let failed = r.runs.iter().filter(|x| x.status != RunStatus::Ok).count();
                 let mut b = vec![Block::Paragraph(format!(
-                    "From {}: {} autopilot in the {} launcher ({} segment{}), flight software at {} Hz, from {} s to {} s \
+                    "From {}: {} autopilot in the {} launcher ({}), flight software at {} Hz, from {} s to {} s \
                      of flight; the indexes are those of Eq. 5-1 (1: the reference).",
                     v.file,
                     r.autopilot,
-                    if r.rigid { "rigid" } else { "flexible" },
-                    r.segments,
-                    if r.segments == 1 { "" } else { "s" },
+                    plant_name(r.rigid, r.modal),
+                    // `synth validate --modal` flies three modes per plane
+                    structure_detail(
+                        (r.modal && !r.rigid).then_some(models::sim::modal::MAX_MODES_PER_PLANE),
+                        r.segments as usize
+                    ),
                     r.rate_hz,
                     r.t_start_s,
                     r.t_end_s

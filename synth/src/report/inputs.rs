@@ -65,6 +65,9 @@ pub struct ValidationRun {
 pub struct ValidationResults {
     pub autopilot: String,
     pub rigid: bool,
+    /// The flexible body as modes (`segments` then counts the load intervals); absent, as in
+    /// the files written before the modal body, means the segment chain.
+    pub modal: bool,
     pub segments: u64,
     pub rate_hz: f64,
     pub t_start_s: f64,
@@ -271,6 +274,7 @@ pub fn validation_from_value(file: &Path, root_value: &Value) -> Result<Validati
     Ok(ValidationResults {
         autopilot: root.field("autopilot")?.text()?,
         rigid: root.field("rigid")?.boolean()?,
+        modal: root.optional("modal")?.map(|m| m.boolean()).transpose()?.unwrap_or(false),
         segments: root.field("segments")?.unsigned()?,
         rate_hz: root.field("rate_hz")?.number()?,
         t_start_s: root.field("t_start_s")?.number()?,
@@ -320,6 +324,13 @@ mod tests {
                 {"scenario": 1, "name": "wind", "status": "failed", "t_s": 3.5, "reason": "diverged",
                  "figures_of_merit": null, "indexes": null}]});
         let r = validation_from_value(f, &v).unwrap();
+        assert!(!r.modal, "a file without the key (written before the modal body) is the segment chain");
+        let mut modal = v.clone();
+        modal["modal"] = json!(true);
+        assert!(validation_from_value(f, &modal).unwrap().modal);
+        modal["modal"] = json!("yes");
+        let e = validation_from_value(f, &modal).unwrap_err().to_string();
+        assert!(e.contains("modal") && e.contains("\"yes\""), "{e}");
         assert_eq!(r.runs[1].status, RunStatus::Failed { t_s: 3.5, reason: "diverged".into() });
         assert_eq!(r.runs[0].indexes.unwrap().inaccuracy, 0.7);
         let mut bad = v.clone();

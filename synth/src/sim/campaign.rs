@@ -83,15 +83,39 @@ pub fn flexible_structure(modal: bool) -> Structure {
     }
 }
 
+/// The plant as the tables and figures name it: `rigid`, `flexible` (the segment chain) or
+/// `flexible, modal`.
+pub fn plant_name(rigid: bool, modal: bool) -> &'static str {
+    match (rigid, modal) {
+        (true, _) => "rigid",
+        (false, true) => "flexible, modal",
+        (false, false) => "flexible",
+    }
+}
+
+/// How a flown launcher is carried, for the tables' headers: the modal body's modes per plane
+/// and load intervals (`modes_per_plane` given), or the segments.
+pub fn structure_detail(modes_per_plane: Option<usize>, segments: usize) -> String {
+    match modes_per_plane {
+        Some(n) => format!("{n} bending modes per plane, {segments} load intervals"),
+        None => format!("{segments} segment{}", if segments == 1 { "" } else { "s" }),
+    }
+}
+
 impl CampaignSettings {
-    /// The plant as the tables and figures name it: `rigid`, `flexible` (the segment chain) or
-    /// `flexible, modal`.
+    /// [`plant_name`] of this campaign's plant.
     pub fn plant(&self) -> &'static str {
-        match (self.rigid, self.structure) {
-            (true, _) => "rigid",
-            (false, Structure::Modal { .. }) => "flexible, modal",
-            (false, Structure::SegmentChain) => "flexible",
-        }
+        plant_name(self.rigid, matches!(self.structure, Structure::Modal { .. }))
+    }
+
+    /// How the plant is carried, for the tables' headers: [`structure_detail`] of the flown
+    /// structure.
+    pub fn plant_detail(&self) -> String {
+        let modes = match (self.rigid, self.structure) {
+            (false, Structure::Modal { modes_per_plane }) => Some(modes_per_plane),
+            _ => None,
+        };
+        structure_detail(modes, self.segments_flown())
     }
 
     /// The launcher's segments as flown.
