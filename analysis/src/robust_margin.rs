@@ -51,8 +51,9 @@ pub const SDP_MAX_ROWS: usize = 8;
 /// The quasi-Newton D-G bound beyond [`SDP_MAX_ROWS`], 60 L-BFGS steps a point: the continuation
 /// along the curve re-starts every point that can set k_max from its neighbours' scalings, so a
 /// point's own descent need not converge. Against 200 steps (docs/mu.md, "Sixty steps a grid
-/// point"), on the flexible model and the three rigid ones: every bound within 2.6 % (four
-/// higher, four lower), the certified margins within 0.2 % or higher, 18 % and 43 % less time.
+/// point"), on the flexible model and the three rigid ones, the eight lower bounds of k_max (grid
+/// and certified) moved by −2.6 % to +3.2 % (five higher, three lower), the certified ones higher
+/// on three models and 0.16 % lower on the fourth, in 18 % and 43 % less time.
 const QUASI_NEWTON: DescentSettings = DescentSettings { max_iterations: 60, rel_tol: 1e-9, stop_below: 0.0 };
 
 /// Forward-and-backward sweeps of warm re-starts along the curve's D-G points (at most).
