@@ -172,29 +172,25 @@ fn inward_and_outward(
                 .map_err(|pivot| MultibodyError::SingularArticulated { body: body.name.clone(), pivot })?;
             let u = Vector6::from_column_slice(&ws.tau_tot[vr.clone()]) - s6.transpose() * pa;
             if let Some(p) = body.parent {
-                let mut y = big_u.transpose();
+                // [Y | L⁻¹ u] by one forward substitution on [Uᵀ | u]
+                let mut yu = SMatrix::<f64, 6, 7>::zeros();
+                yu.fixed_view_mut::<6, 6>(0, 0).copy_from(&big_u.transpose());
+                yu.set_column(6, &u);
                 for r in 1..6 {
                     for k in 0..r {
                         let l_rk = f[(r, k)];
-                        for c in 0..6 {
-                            y[(r, c)] -= l_rk * y[(k, c)];
+                        for c in 0..7 {
+                            yu[(r, c)] -= l_rk * yu[(k, c)];
                         }
                     }
                 }
-                let mut lu = u;
-                for r in 1..6 {
-                    for k in 0..r {
-                        lu[r] -= f[(r, k)] * lu[k];
-                    }
-                }
-                let mut y_scaled = y;
+                let y: Matrix6<f64> = yu.fixed_view::<6, 6>(0, 0).into_owned();
+                let mut yu_scaled = yu;
                 for r in 0..6 {
-                    let inv_d = f[(r, r)];
-                    y_scaled.row_mut(r).scale_mut(inv_d);
-                    lu[r] *= inv_d;
+                    yu_scaled.row_mut(r).scale_mut(f[(r, r)]);
                 }
-                let ia_a = ia - y.transpose() * y_scaled;
-                let pa_a = pa + ia_a * ws.c[i] + y.transpose() * lu;
+                let ia_a = ia - y.transpose() * yu_scaled.fixed_view::<6, 6>(0, 0);
+                let pa_a = pa + ia_a * ws.c[i] + y.transpose() * yu_scaled.column(6);
                 hand_to_parent(ws, i, p, &ia_a, &pa_a);
             }
             ws.big_u[i] = big_u;
