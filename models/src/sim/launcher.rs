@@ -165,13 +165,13 @@ impl Launcher {
         Self::build_sharing(vehicle, t_s, config, gravity_m_s2, None)
     }
 
-    /// The modal table a build of `config` needs ([`Structure::Modal`]; `None` for the segment
+    /// The modal table a build of `structure` needs ([`Structure::Modal`]; `None` for the segment
     /// chain). It depends on the vehicle alone, not on the flight time or the dispersions (those
     /// scale the table's modes as each build reads them), so a campaign computes it once and
     /// hands it to every run's [`Self::build_sharing`]: 23 modal analyses, about 9 ms, saved
     /// per run.
-    pub fn modal_table(vehicle: &Vehicle, config: &LauncherConfig) -> Result<Option<Arc<ModalTable>>, SimError> {
-        let Structure::Modal { modes_per_plane } = config.structure else {
+    pub fn modal_table(vehicle: &Vehicle, structure: Structure) -> Result<Option<Arc<ModalTable>>, SimError> {
+        let Structure::Modal { modes_per_plane } = structure else {
             return Ok(None);
         };
         let (t0, _) = vehicle.time_range_s();

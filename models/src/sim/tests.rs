@@ -479,7 +479,7 @@ fn sim_modal_launcher_on_a_shared_table_is_the_launcher_build_makes() {
         bending_damping_scale: 0.8,
         ..LauncherConfig::default()
     };
-    let shared = Launcher::modal_table(&v, &cfg).unwrap().expect("a modal structure has a table");
+    let shared = Launcher::modal_table(&v, cfg.structure).unwrap().expect("a modal structure has a table");
     let mut own = Launcher::build(&v, 20.0, cfg, Vector3::zeros()).unwrap();
     let mut on_shared = Launcher::build_sharing(&v, 20.0, cfg, Vector3::zeros(), Some(shared.clone())).unwrap();
     let node = own.modal.as_ref().unwrap().node;
@@ -492,11 +492,11 @@ fn sim_modal_launcher_on_a_shared_table_is_the_launcher_build_makes() {
     }
     assert!(std::sync::Arc::ptr_eq(&on_shared.modal.as_ref().unwrap().table, &shared));
     let two = LauncherConfig { structure: Structure::Modal { modes_per_plane: 2 }, ..cfg };
-    let other = Launcher::modal_table(&v, &two).unwrap();
+    let other = Launcher::modal_table(&v, two.structure).unwrap();
     let e = Launcher::build_sharing(&v, 20.0, cfg, Vector3::zeros(), other).unwrap_err().to_string();
     assert!(e.contains("2 modes per plane") && e.contains("not this launcher's"), "{e}");
     let chain = LauncherConfig { structure: Structure::SegmentChain, ..cfg };
-    assert!(Launcher::modal_table(&v, &chain).unwrap().is_none());
+    assert!(Launcher::modal_table(&v, chain.structure).unwrap().is_none());
     let e = Launcher::build_sharing(&v, 20.0, chain, Vector3::zeros(), Some(shared)).unwrap_err().to_string();
     assert!(e.contains("segment-chain"), "{e}");
 }

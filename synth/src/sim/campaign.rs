@@ -111,11 +111,20 @@ impl CampaignSettings {
     /// How the plant is carried, for the tables' headers: [`structure_detail`] of the flown
     /// structure.
     pub fn plant_detail(&self) -> String {
-        let modes = match (self.rigid, self.structure) {
-            (false, Structure::Modal { modes_per_plane }) => Some(modes_per_plane),
-            _ => None,
+        let modes = match self.structure_flown() {
+            Structure::Modal { modes_per_plane } => Some(modes_per_plane),
+            Structure::SegmentChain => None,
         };
         structure_detail(modes, self.segments_flown())
+    }
+
+    /// The structure as flown: `structure`, or the one-segment chain when `rigid`.
+    pub fn structure_flown(&self) -> Structure {
+        if self.rigid {
+            Structure::SegmentChain
+        } else {
+            self.structure
+        }
     }
 
     /// The launcher's segments as flown.
@@ -135,7 +144,7 @@ impl CampaignSettings {
             step_s: self.step_s,
             launcher: LauncherConfig {
                 segments: self.segments_flown(),
-                structure: if self.rigid { Structure::SegmentChain } else { self.structure },
+                structure: self.structure_flown(),
                 bending_frequency_scale: s.bending_frequency_scale,
                 bending_damping_scale: s.bending_damping_scale,
                 ..LauncherConfig::default()
@@ -191,10 +200,7 @@ pub fn fly_campaign_with_progress(
         (0..autopilots.len()).flat_map(|a| (0..scenarios.len()).map(move |s| (a, s))).collect();
     let slots: Vec<Mutex<Option<Result<RunRecord, SimError>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
     // the modal table depends on the vehicle and the structure only: one for every run
-    let modal_table = match scenarios.first() {
-        Some(s) => Launcher::modal_table(vehicle, &settings.run_settings(s).launcher)?,
-        None => None,
-    };
+    let modal_table = Launcher::modal_table(vehicle, settings.structure_flown())?;
     let next = AtomicUsize::new(0);
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).clamp(1, jobs.len().max(1));
     std::thread::scope(|scope| {
