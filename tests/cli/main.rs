@@ -1135,6 +1135,7 @@ fn validate_modal_launcher_flies_like_the_segment_chain() {
     let modal = fly("validate-modal", &["--modal", "--segments", "10"]);
     let chain = fly("validate-chain12", &["--segments", "12"]);
     assert_eq!((modal["modal"].as_bool(), chain["modal"].as_bool()), (Some(true), Some(false)));
+    assert_eq!((modal["modes_per_plane"].as_u64(), chain["modes_per_plane"].is_null()), (Some(3), true));
     for key in ["max_deflection_deg", "max_angular_error_deg", "max_qalpha_kpa_deg"] {
         let get = |m: &serde_json::Value| m["runs"][0]["figures_of_merit"][key].as_f64().unwrap();
         let (a, b) = (get(&modal), get(&chain));

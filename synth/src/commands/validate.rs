@@ -36,6 +36,8 @@ struct MetricsFile {
     rigid: bool,
     /// The flexible body as modes (`segments` then counts the load intervals).
     modal: bool,
+    /// The modal body's bending modes per plane; null for the segment chain and the rigid body.
+    modes_per_plane: Option<usize>,
     segments: usize,
     rate_hz: f64,
     step_s: f64,
@@ -203,6 +205,7 @@ pub fn run(cli: &Cli, args: &ValidateArgs) -> Result<()> {
         autopilot: autopilot_name.into(),
         rigid: args.rigid,
         modal: args.modal,
+        modes_per_plane: settings.modes_per_plane_flown(),
         segments: settings.segments_flown(),
         rate_hz: args.rate_hz,
         step_s: settings.step_s,
@@ -315,7 +318,8 @@ mod tests {
         let metrics = MetricsFile {
             autopilot: "rmc".into(),
             rigid: false,
-            modal: false,
+            modal: true,
+            modes_per_plane: Some(2),
             segments: 20,
             rate_hz: 50.0,
             step_s: 1e-3,
@@ -345,6 +349,7 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&serde_json::to_string_pretty(&metrics).unwrap()).unwrap();
         let r = synth::report::inputs::validation_from_value(std::path::Path::new("metrics.json"), &v).unwrap();
         assert_eq!((r.segments, r.rigid, r.t_end_s), (20, false, 100.0));
+        assert_eq!((r.modal, r.modes_per_plane), (true, Some(2)));
         assert_eq!(r.runs[0].figures_of_merit, Some(fom));
         assert_eq!(r.runs[0].indexes, Some(indexes(&fom, &references)));
         assert_eq!(r.runs[1].status, metrics.runs[1].status);

@@ -571,11 +571,7 @@ impl ReportData {
                     v.file,
                     r.autopilot,
                     plant_name(r.rigid, r.modal),
-                    // `synth validate --modal` flies three modes per plane
-                    structure_detail(
-                        (r.modal && !r.rigid).then_some(models::sim::modal::MAX_MODES_PER_PLANE),
-                        r.segments as usize
-                    ),
+                    structure_detail(r.modes_per_plane.map(|n| n as usize), r.segments as usize),
                     r.rate_hz,
                     r.t_start_s,
                     r.t_end_s

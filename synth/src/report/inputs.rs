@@ -68,6 +68,10 @@ pub struct ValidationResults {
     /// The flexible body as modes (`segments` then counts the load intervals); absent, as in
     /// the files written before the modal body, means the segment chain.
     pub modal: bool,
+    /// The modal body's bending modes per plane (None for the segment chain and the rigid
+    /// body). A modal file without the key was written before it, when `--modal` always flew
+    /// three ([`models::sim::modal::MAX_MODES_PER_PLANE`]).
+    pub modes_per_plane: Option<u64>,
     pub segments: u64,
     pub rate_hz: f64,
     pub t_start_s: f64,
@@ -271,10 +275,31 @@ pub fn validation_from_value(file: &Path, root_value: &Value) -> Result<Validati
             indexes,
         });
     }
+    let rigid = root.field("rigid")?.boolean()?;
+    let modal = root.optional("modal")?.map(|m| m.boolean()).transpose()?.unwrap_or(false);
+    let modes_per_plane = match (root.optional("modes_per_plane")?, modal && !rigid) {
+        (Some(m), true) => {
+            let n = m.unsigned()?;
+            let max = models::sim::modal::MAX_MODES_PER_PLANE as u64;
+            if !(1..=max).contains(&n) {
+                return Err(m.invalid(format!("{n} bending modes per plane: the modal body flies 1 to {max}")));
+            }
+            Some(n)
+        }
+        (None, true) => Some(models::sim::modal::MAX_MODES_PER_PLANE as u64),
+        (Some(m), false) => {
+            return Err(m.invalid(format!(
+                "{}: modes per plane given for a launcher that is not modal (rigid {rigid}, modal {modal})",
+                m.value
+            )))
+        }
+        (None, false) => None,
+    };
     Ok(ValidationResults {
         autopilot: root.field("autopilot")?.text()?,
-        rigid: root.field("rigid")?.boolean()?,
-        modal: root.optional("modal")?.map(|m| m.boolean()).transpose()?.unwrap_or(false),
+        rigid,
+        modal,
+        modes_per_plane,
         segments: root.field("segments")?.unsigned()?,
         rate_hz: root.field("rate_hz")?.number()?,
         t_start_s: root.field("t_start_s")?.number()?,
@@ -331,6 +356,25 @@ mod tests {
         modal["modal"] = json!("yes");
         let e = validation_from_value(f, &modal).unwrap_err().to_string();
         assert!(e.contains("modal") && e.contains("\"yes\""), "{e}");
+        // The modes per plane: read where the launcher is modal, three where a modal file
+        // predates the key, refused out of range or on a launcher that is not modal.
+        let mut flex = v.clone();
+        flex["rigid"] = json!(false);
+        assert_eq!(validation_from_value(f, &flex).unwrap().modes_per_plane, None);
+        flex["modal"] = json!(true);
+        assert_eq!(validation_from_value(f, &flex).unwrap().modes_per_plane, Some(3));
+        flex["modes_per_plane"] = json!(2);
+        assert_eq!(validation_from_value(f, &flex).unwrap().modes_per_plane, Some(2));
+        for bad in [json!(0), json!(7), json!(2.5)] {
+            flex["modes_per_plane"] = bad.clone();
+            let e = validation_from_value(f, &flex).unwrap_err().to_string();
+            assert!(e.contains("metrics.json") && e.contains("`modes_per_plane`"), "{bad}: {e}");
+        }
+        flex["modes_per_plane"] = json!(3);
+        flex["modal"] = json!(false);
+        let e = validation_from_value(f, &flex).unwrap_err().to_string();
+        assert!(e.contains("`modes_per_plane`") && e.contains("not modal"), "{e}");
+        assert_eq!(r.modes_per_plane, None, "rigid");
         assert_eq!(r.runs[1].status, RunStatus::Failed { t_s: 3.5, reason: "diverged".into() });
         assert_eq!(r.runs[0].indexes.unwrap().inaccuracy, 0.7);
         let mut bad = v.clone();

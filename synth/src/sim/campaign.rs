@@ -111,11 +111,16 @@ impl CampaignSettings {
     /// How the plant is carried, for the tables' headers: [`structure_detail`] of the flown
     /// structure.
     pub fn plant_detail(&self) -> String {
-        let modes = match self.structure_flown() {
+        structure_detail(self.modes_per_plane_flown(), self.segments_flown())
+    }
+
+    /// The modal body's bending modes per plane as flown; None for the segment chain (and the
+    /// rigid body, one segment).
+    pub fn modes_per_plane_flown(&self) -> Option<usize> {
+        match self.structure_flown() {
             Structure::Modal { modes_per_plane } => Some(modes_per_plane),
             Structure::SegmentChain => None,
-        };
-        structure_detail(modes, self.segments_flown())
+        }
     }
 
     /// The structure as flown: `structure`, or the one-segment chain when `rigid`.
