@@ -1387,6 +1387,10 @@ fn compare_writes_table_map_and_figures_reproducibly() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
     assert_eq!(json["plant"], "rigid");
+    assert_eq!(
+        (json["rigid"].as_bool(), json["modal"].as_bool(), json["modes_per_plane"].is_null()),
+        (Some(true), Some(false), true)
+    );
     assert_eq!(json["measurement_noise"]["seed"], 1);
     let aps = json["autopilots"].as_array().unwrap();
     assert_eq!(aps.iter().map(|a| a["autopilot"].as_str().unwrap()).collect::<Vec<_>>(), ["rmc", "nflc"]);

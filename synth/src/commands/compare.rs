@@ -44,7 +44,14 @@ struct AutopilotRuns {
 
 #[derive(Debug, Serialize)]
 struct CompareFile {
+    /// The plant's name ([`synth::sim::campaign::plant_name`]); the three keys after it say the
+    /// same for a program, as in `synth validate`'s metrics.json.
     plant: &'static str,
+    rigid: bool,
+    /// The flexible body as modes (`segments` then counts the load intervals).
+    modal: bool,
+    /// The modal body's bending modes per plane; null for the segment chain and the rigid body.
+    modes_per_plane: Option<usize>,
     segments: usize,
     rate_hz: f64,
     t_start_s: f64,
@@ -115,6 +122,9 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
     }
     let file = CompareFile {
         plant,
+        rigid: settings.rigid,
+        modal: settings.modes_per_plane_flown().is_some(),
+        modes_per_plane: settings.modes_per_plane_flown(),
         segments: settings.segments_flown(),
         rate_hz: RATE_HZ,
         t_start_s: T_START_S,
