@@ -481,8 +481,9 @@ mod tests {
             // reference where its cost allows.
             let allowed = if case == 2 { 1.4 } else { 1.01 };
             assert!(fast.value <= sdp.upper * allowed, "descent {} vs SDP {}", fast.value, sdp.upper);
-            // The quasi-Newton bound (200 steps): measured 1.9 %, 0.1 % and 11 % above the SDP,
-            // and on case 2 tighter than steepest descent (0.550 against 0.668).
+            // The quasi-Newton bound (200 steps): measured 0.45 %, 0.02 % and 9.7 % above the
+            // SDP (1.9 %, 0.1 % and 11 % before its first smoothing level became 10⁻³), and on
+            // case 2 tighter than steepest descent (0.543 against 0.668).
             let qn = upper_bound_quasi_newton(
                 m.as_ref(),
                 &bs,
@@ -491,7 +492,7 @@ mod tests {
             .unwrap();
             println!("case {case}: quasi-Newton {:.6} in {} iterations", qn.value, qn.iterations);
             assert!(qn.value >= sdp.lower * (1.0 - 1e-9), "quasi-Newton below the lower bound");
-            let allowed = [1.03, 1.01, 1.15][case];
+            let allowed = [1.01, 1.005, 1.12][case];
             assert!(qn.value <= sdp.upper * allowed, "quasi-Newton {} vs SDP {}", qn.value, sdp.upper);
             if case == 2 {
                 assert!(qn.value < 0.9 * fast.value, "quasi-Newton {} vs descent {}", qn.value, fast.value);

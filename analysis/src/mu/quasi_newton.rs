@@ -129,6 +129,21 @@ fn block_sqrt(d: &Mat<c64>, blocks: &BlockStructure) -> Option<(Mat<c64>, Mat<c6
     Some((t, ti))
 }
 
+/// The soft maximum's smoothing τ, relative to β² (the best certified bound squared): the
+/// eigenvalues within 27.6 τ of the top weigh in. The descent runs at the first level and moves
+/// to the next when an outer step stalls (its objective falls by less than 10⁻⁶): at 10⁻³ only
+/// the top of the spectrum pulls on the gradient; where that stalls at a kink, 10⁻¹ smooths it
+/// and the decades down to 10⁻⁵ follow. Until 2026-12-24 the levels were the decades from 10⁻¹
+/// down, and with the margin's 60 steps the descent never left 10⁻¹, where the whole spectrum
+/// pulls and the soft maximum's minimiser is not β's. Starting at 10⁻³, `synth mu --p0 20
+/// --points 30` certifies k_max ≥ 0.9463 on the flexible model at 55 s (0.8593 before; grid
+/// bound 1.0452, 0.8727 before) and 1.0110, 0.9965 and 1.6111 on the rigid ones at 55, 95 and
+/// 15 s (0.9214, 0.9783, 1.3443). Levels of 3·10⁻³, 2·10⁻³, 5·10⁻⁴ and 3·10⁻⁴, each alone, did worse
+/// on at least one of the four; 10⁻³ with no level after it did up to 1.3 % better on the
+/// launcher but stalls at kinks (the unit test's random case 2: 16 % above the SDP, 9.7 % with
+/// the levels after it; docs/mu.md, "The smoothing level, 10⁻³ first").
+const SMOOTHING: [f64; 6] = [1e-3, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5];
+
 /// Pairs kept by the L-BFGS of [`upper_bound_quasi_newton`].
 const MEMORY: usize = 12;
 
@@ -137,7 +152,7 @@ const INNER_STEPS: usize = 60;
 
 /// Halvings of the step before a direction is given up. A direction that needs more is poor
 /// because the frame is: near a kink of the soft maximum or with D' far from I. Giving it up
-/// re-whitens at once (or moves to the next smoothing level), which costs one evaluation where
+/// re-whitens at once, which costs one evaluation where
 /// 24 more halvings would cost 24; on the launcher's flexible LFTs (61 and 72 Δ rows, six
 /// frequencies) this cut the evaluations of 200 steps from 290–2,700 to 280–390 and gave an
 /// equal or lower bound at every one (docs/performance.md, µ, 2026-12-23).
@@ -152,7 +167,7 @@ const MAX_HALVINGS: usize = 6;
 /// with Δ and leaves µ and the bound unchanged (M → T M T⁻¹, D → I, G → T⁻¹ G T⁻¹), so that
 /// L-BFGS (Nocedal & Wright, 2nd ed., Algorithm 7.4) always starts from D = I, the cone's edge
 /// a unit away in every direction, and no ill-conditioned similarity is ever applied at once.
-/// The smoothing τ of the soft maximum goes from 10 % to 10⁻⁵ of β². Every outer step's
+/// The soft maximum's smoothing τ is β² times the levels of [`SMOOTHING`]. Every outer step's
 /// (D, G) is mapped back to the original M and certified there ([`certify_upper_bound`]); the
 /// best certified one is returned, so the value is always a valid bound for M itself.
 /// `settings.max_iterations` caps the L-BFGS steps; with `settings.stop_below` > 0 the descent
@@ -221,100 +236,102 @@ fn quasi_newton_from(
     let mut grad = Vec::with_capacity(dim);
     let mut grad_new = Vec::with_capacity(dim);
     let mut steps = 0;
-    'levels: for tau_rel in [1e-1, 1e-2, 1e-3, 1e-4, 1e-5] {
-        loop {
-            let tau = tau_rel * best.value * best.value;
-            let eval = |x: &[f64], grad: &mut Vec<f64>| -> Option<f64> {
-                let (xd, gx) = unpack(x, blocks, n);
-                let (f, _, gd, gg) = soft_objective(mw.as_ref(), blocks, &(&eye + &xd), &(&gw + &gx), tau)?;
-                pack_gradient(&gd, &gg, blocks, grad);
-                Some(f)
-            };
-            let mut x = vec![0.0; dim];
-            let Some(f_start) = eval(&x, &mut grad) else { break 'levels };
-            let mut f = f_start;
-            let gn = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if gn == 0.0 || !gn.is_finite() {
-                break 'levels;
+    let mut level = 0;
+    'outer: loop {
+        let tau = SMOOTHING[level] * best.value * best.value;
+        let eval = |x: &[f64], grad: &mut Vec<f64>| -> Option<f64> {
+            let (xd, gx) = unpack(x, blocks, n);
+            let (f, _, gd, gg) = soft_objective(mw.as_ref(), blocks, &(&eye + &xd), &(&gw + &gx), tau)?;
+            pack_gradient(&gd, &gg, blocks, grad);
+            Some(f)
+        };
+        let mut x = vec![0.0; dim];
+        let Some(f_start) = eval(&x, &mut grad) else { break 'outer };
+        let mut f = f_start;
+        let gn = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if gn == 0.0 || !gn.is_finite() {
+            break 'outer;
+        }
+        let mut memory: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)> = Default::default();
+        // The first step moves D' by 0.1 (in the Frobenius norm of the coordinates).
+        let mut gamma = 0.1 / gn;
+        let mut p = vec![0.0; dim];
+        for _ in 0..INNER_STEPS {
+            if steps >= settings.max_iterations {
+                break;
             }
-            let mut memory: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)> = Default::default();
-            // The first step moves D' by 0.1 (in the Frobenius norm of the coordinates).
-            let mut gamma = 0.1 / gn;
-            let mut p = vec![0.0; dim];
-            for _ in 0..INNER_STEPS {
-                if steps >= settings.max_iterations {
-                    break;
-                }
-                steps += 1;
-                // p = −H ∇f by the two-loop recursion
-                p.copy_from_slice(&grad);
-                let mut alphas = Vec::with_capacity(memory.len());
-                for (sv, yv, rho) in memory.iter().rev() {
-                    let a: f64 = rho * dot(sv, &p);
-                    p.iter_mut().zip(yv).for_each(|(q, y)| *q -= a * y);
-                    alphas.push(a);
-                }
-                p.iter_mut().for_each(|q| *q *= -gamma);
-                for ((sv, yv, rho), a) in memory.iter().zip(alphas.iter().rev()) {
-                    let b: f64 = -rho * dot(yv, &p);
-                    p.iter_mut().zip(sv).for_each(|(q, s)| *q -= (a - b) * s);
-                }
-                let slope = dot(&p, &grad);
-                if slope >= 0.0 {
-                    break;
-                }
-                // Armijo backtracking; a step out of the positive-definite cone counts as a failure.
-                let mut step = 1.0;
-                let mut accepted = None;
-                for _ in 0..MAX_HALVINGS {
-                    let xn: Vec<f64> = x.iter().zip(&p).map(|(a, b)| a + step * b).collect();
-                    if let Some(fnew) = eval(&xn, &mut grad_new) {
-                        if fnew <= f + 1e-4 * step * slope {
-                            accepted = Some((xn, fnew));
-                            break;
-                        }
-                    }
-                    step *= 0.5;
-                }
-                let Some((xn, fnew)) = accepted else { break };
-                let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
-                let y: Vec<f64> = grad_new.iter().zip(&grad).map(|(a, b)| a - b).collect();
-                let sy = dot(&s, &y);
-                if sy > 0.0 {
-                    gamma = sy / dot(&y, &y);
-                    memory.push_back((s, y, 1.0 / sy));
-                    if memory.len() > MEMORY {
-                        memory.pop_front();
+            steps += 1;
+            // p = −H ∇f by the two-loop recursion
+            p.copy_from_slice(&grad);
+            let mut alphas = Vec::with_capacity(memory.len());
+            for (sv, yv, rho) in memory.iter().rev() {
+                let a: f64 = rho * dot(sv, &p);
+                p.iter_mut().zip(yv).for_each(|(q, y)| *q -= a * y);
+                alphas.push(a);
+            }
+            p.iter_mut().for_each(|q| *q *= -gamma);
+            for ((sv, yv, rho), a) in memory.iter().zip(alphas.iter().rev()) {
+                let b: f64 = -rho * dot(yv, &p);
+                p.iter_mut().zip(sv).for_each(|(q, s)| *q -= (a - b) * s);
+            }
+            let slope = dot(&p, &grad);
+            if slope >= 0.0 {
+                break;
+            }
+            // Armijo backtracking; a step out of the positive-definite cone counts as a failure.
+            let mut step = 1.0;
+            let mut accepted = None;
+            for _ in 0..MAX_HALVINGS {
+                let xn: Vec<f64> = x.iter().zip(&p).map(|(a, b)| a + step * b).collect();
+                if let Some(fnew) = eval(&xn, &mut grad_new) {
+                    if fnew <= f + 1e-4 * step * slope {
+                        accepted = Some((xn, fnew));
+                        break;
                     }
                 }
-                x = xn;
-                std::mem::swap(&mut grad, &mut grad_new);
-                let improvement = (f - fnew) / f.abs().max(1e-300);
-                f = fnew;
-                if improvement < settings.rel_tol || f < stop_f {
-                    break;
+                step *= 0.5;
+            }
+            let Some((xn, fnew)) = accepted else { break };
+            let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
+            let y: Vec<f64> = grad_new.iter().zip(&grad).map(|(a, b)| a - b).collect();
+            let sy = dot(&s, &y);
+            if sy > 0.0 {
+                gamma = sy / dot(&y, &y);
+                memory.push_back((s, y, 1.0 / sy));
+                if memory.len() > MEMORY {
+                    memory.pop_front();
                 }
             }
-            // Re-whiten at D' = I + X: M_w ← T M_w T⁻¹, G_w ← T⁻¹ G' T⁻¹, T_total ← T T_total.
-            let (xd, gx) = unpack(&x, blocks, n);
-            let Some((t, ti)) = block_sqrt(&(&eye + &xd), blocks) else { break 'levels };
-            mw = &t * &mw * &ti;
-            gw = &ti * (&gw + &gx) * &ti;
-            t_total = &t * &t_total;
-            // Back to M itself, normalised to ‖D‖ = √n, and certified there.
-            let d = t_total.adjoint() * &t_total;
-            let c = (n as f64).sqrt() / d.norm_l2().max(1e-300);
-            let d = d * faer::Scale(c64::new(c, 0.0));
-            let g = t_total.adjoint() * &gw * &t_total * faer::Scale(c64::new(c, 0.0));
-            if let Ok(value) = certify_upper_bound(m, d.as_ref(), d.as_ref(), g.as_ref()) {
-                if value < best.value {
-                    best = DescentBound { value, d, g, iterations: 0 };
-                }
+            x = xn;
+            std::mem::swap(&mut grad, &mut grad_new);
+            let improvement = (f - fnew) / f.abs().max(1e-300);
+            f = fnew;
+            if improvement < settings.rel_tol || f < stop_f {
+                break;
             }
-            if steps >= settings.max_iterations || best.value <= settings.stop_below {
-                break 'levels;
+        }
+        // Re-whiten at D' = I + X: M_w ← T M_w T⁻¹, G_w ← T⁻¹ G' T⁻¹, T_total ← T T_total.
+        let (xd, gx) = unpack(&x, blocks, n);
+        let Some((t, ti)) = block_sqrt(&(&eye + &xd), blocks) else { break 'outer };
+        mw = &t * &mw * &ti;
+        gw = &ti * (&gw + &gx) * &ti;
+        t_total = &t * &t_total;
+        // Back to M itself, normalised to ‖D‖ = √n, and certified there.
+        let d = t_total.adjoint() * &t_total;
+        let c = (n as f64).sqrt() / d.norm_l2().max(1e-300);
+        let d = d * faer::Scale(c64::new(c, 0.0));
+        let g = t_total.adjoint() * &gw * &t_total * faer::Scale(c64::new(c, 0.0));
+        if let Ok(value) = certify_upper_bound(m, d.as_ref(), d.as_ref(), g.as_ref()) {
+            if value < best.value {
+                best = DescentBound { value, d, g, iterations: 0 };
             }
-            if (f_start - f) / f_start.abs().max(1e-300) < 1e-6 {
+        }
+        if steps >= settings.max_iterations || best.value <= settings.stop_below {
+            break 'outer;
+        }
+        if (f_start - f) / f_start.abs().max(1e-300) < 1e-6 {
+            level += 1;
+            if level == SMOOTHING.len() {
                 break;
             }
         }
