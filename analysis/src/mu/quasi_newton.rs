@@ -237,7 +237,7 @@ fn quasi_newton_from(
     let mut grad_new = Vec::with_capacity(dim);
     let mut steps = 0;
     let mut level = 0;
-    'outer: loop {
+    loop {
         let tau = SMOOTHING[level] * best.value * best.value;
         let eval = |x: &[f64], grad: &mut Vec<f64>| -> Option<f64> {
             let (xd, gx) = unpack(x, blocks, n);
@@ -246,11 +246,11 @@ fn quasi_newton_from(
             Some(f)
         };
         let mut x = vec![0.0; dim];
-        let Some(f_start) = eval(&x, &mut grad) else { break 'outer };
+        let Some(f_start) = eval(&x, &mut grad) else { break };
         let mut f = f_start;
         let gn = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
         if gn == 0.0 || !gn.is_finite() {
-            break 'outer;
+            break;
         }
         let mut memory: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)> = Default::default();
         // The first step moves D' by 0.1 (in the Frobenius norm of the coordinates).
@@ -312,7 +312,7 @@ fn quasi_newton_from(
         }
         // Re-whiten at D' = I + X: M_w ← T M_w T⁻¹, G_w ← T⁻¹ G' T⁻¹, T_total ← T T_total.
         let (xd, gx) = unpack(&x, blocks, n);
-        let Some((t, ti)) = block_sqrt(&(&eye + &xd), blocks) else { break 'outer };
+        let Some((t, ti)) = block_sqrt(&(&eye + &xd), blocks) else { break };
         mw = &t * &mw * &ti;
         gw = &ti * (&gw + &gx) * &ti;
         t_total = &t * &t_total;
@@ -327,7 +327,7 @@ fn quasi_newton_from(
             }
         }
         if steps >= settings.max_iterations || best.value <= settings.stop_below {
-            break 'outer;
+            break;
         }
         if (f_start - f) / f_start.abs().max(1e-300) < 1e-6 {
             level += 1;

@@ -105,7 +105,7 @@ pub fn structure_detail(modes_per_plane: Option<usize>, segments: usize) -> Stri
 impl CampaignSettings {
     /// [`plant_name`] of this campaign's plant.
     pub fn plant(&self) -> &'static str {
-        plant_name(self.rigid, matches!(self.structure, Structure::Modal { .. }))
+        plant_name(self.rigid, self.modes_per_plane_flown().is_some())
     }
 
     /// How the plant is carried, for the tables' headers: [`structure_detail`] of the flown
