@@ -310,8 +310,9 @@ const SCALAR_DG_EVALUATIONS: usize = 400;
 struct Piece {
     lo: f64,
     hi: f64,
-    s_lo: DgScalings,
-    s_hi: Option<DgScalings>,
+    s_lo: Vec<DgScalings>,
+    /// Empty for the interval that reaches ∞.
+    s_hi: Vec<DgScalings>,
     /// The certified level on [lo, hi] (∞ if neither end's scalings certified it) and the
     /// larger of the levels the ends' own scalings prove there (both ∞ for an interval left to
     /// its cap).
@@ -350,9 +351,9 @@ pub struct Refinement<'a> {
 }
 
 /// sup over ω ≥ 0 of a D-G upper bound of µ(M(jω)) certified between the points of `grid`
-/// (sorted, from 0; each with the scalings computed there, if any): on each interval the
-/// scalings of either end, the better kept; `fallback(ω)` gives scalings where a point has
-/// none (e.g. Osborne's D with G = 0). The interval holding the supremum is split at its
+/// (sorted, from 0; each with the scalings computed there: none, or several, e.g. from
+/// several descent paths): on each interval every scalings of either end tried, the best
+/// kept; `fallback(ω)` gives scalings where a point has none (e.g. Osborne's D with G = 0). The interval holding the supremum is split at its
 /// midpoint, with new scalings there, while that tightens it ([`Refinement`]). `caps[k]`, where
 /// given, is a level already certified on grid interval k by another certificate (the balanced
 /// one of [`crate::interval::certified_balanced_pieces`]): each interval keeps the lower of
@@ -360,32 +361,38 @@ pub struct Refinement<'a> {
 /// above either one's. None if an interval could be certified by neither.
 pub fn certified_dg_upper(
     sys: &StateSpace,
-    grid: &[(f64, Option<DgScalings>)],
+    grid: &[(f64, Vec<DgScalings>)],
     caps: &[Option<f64>],
     fallback: &dyn Fn(f64) -> Result<DgScalings, IntervalError>,
     refinement: &Refinement,
 ) -> Result<Option<f64>, IntervalError> {
     let ev = FrequencyEvaluator::new(sys).map_err(|e| IntervalError::Numerical(e.to_string()))?;
-    let certify = |lo: f64, hi: f64, s_lo: DgScalings, s_hi: Option<DgScalings>| -> Result<Piece, IntervalError> {
+    // `s_hi` is empty for the interval that reaches ∞.
+    let certify = |lo: f64, hi: f64, s_lo: Vec<DgScalings>, s_hi: Vec<DgScalings>| -> Result<Piece, IntervalError> {
         let mut level = f64::INFINITY;
-        for s in std::iter::once(&s_lo).chain(s_hi.as_ref()) {
+        for s in s_lo.iter().chain(&s_hi) {
             // scalings that fail on this interval (R not negative definite, no level found)
-            // leave it to the other end's
+            // leave it to the others
             if let Ok(Some(b)) = certify_dg_interval(sys, &ev, s, lo, hi, 30) {
                 level = level.min(b);
             }
         }
-        let mut ends = level_at(&ev, sys, &s_lo, lo)?;
-        if let Some(s) = &s_hi {
-            ends = ends.max(level_at(&ev, sys, s, hi)?);
+        // each end's own level: the best of its scalings there
+        let own = |at: f64, set: &[DgScalings]| -> Result<f64, IntervalError> {
+            set.iter().try_fold(f64::INFINITY, |m, s| Ok(m.min(level_at(&ev, sys, s, at)?)))
+        };
+        let mut ends = own(lo, &s_lo)?;
+        if !s_hi.is_empty() {
+            ends = ends.max(own(hi, &s_hi)?);
         }
         let inf = f64::INFINITY;
         Ok(Piece { lo, hi, s_lo, s_hi, level, ends, cap: inf, other: inf, pending: false })
     };
-    let scalings = |k: usize| -> Result<DgScalings, IntervalError> {
-        match &grid[k].1 {
-            Some(s) => Ok(s.clone()),
-            None => fallback(grid[k].0),
+    let scalings = |k: usize| -> Result<Vec<DgScalings>, IntervalError> {
+        if grid[k].1.is_empty() {
+            Ok(vec![fallback(grid[k].0)?])
+        } else {
+            Ok(grid[k].1.clone())
         }
     };
     // The intervals in decreasing order of their caps: once the next cap is at or below the
@@ -399,7 +406,7 @@ pub fn certified_dg_upper(
     let mut sup = 0.0_f64;
     for k in order {
         let hi = grid.get(k + 1).map_or(f64::INFINITY, |p| p.0);
-        let s_hi = if k + 1 < grid.len() { Some(scalings(k + 1)?) } else { None };
+        let s_hi = if k + 1 < grid.len() { scalings(k + 1)? } else { Vec::new() };
         let piece = if cap(k) <= sup {
             let inf = f64::INFINITY;
             Piece {
@@ -439,7 +446,7 @@ pub fn certified_dg_upper(
         let s_mid = (refinement.scalings_at)(mid)?;
         let (cap, other) = (p.dg(), p.other);
         let p = pieces.swap_remove(i);
-        for mut half in [certify(p.lo, mid, p.s_lo, Some(s_mid.clone()))?, certify(mid, p.hi, s_mid, p.s_hi)?] {
+        for mut half in [certify(p.lo, mid, p.s_lo, vec![s_mid.clone()])?, certify(mid, p.hi, vec![s_mid], p.s_hi)?] {
             // the parent's certificates still hold on each half
             (half.cap, half.other) = (cap, other);
             pieces.push(half);
@@ -486,8 +493,8 @@ mod tests {
                 Ok(DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
             };
             let refinement = Refinement { scalings_at: &scalings_at, budget: 4, tolerance: 0.01 };
-            let points: Vec<(f64, Option<DgScalings>)> =
-                grid.iter().map(|&w| (w, Some(scalings_at(w).unwrap()))).collect();
+            let points: Vec<(f64, Vec<DgScalings>)> =
+                grid.iter().map(|&w| (w, vec![scalings_at(w).unwrap()])).collect();
             let caps = crate::interval::certified_balanced_pieces(&sys, &blocks, &grid).unwrap();
             let balanced = caps.iter().try_fold(0.0_f64, |m, p| p.map(|g| m.max(g)));
             let free = certified_dg_upper(&sys, &points, &[], &fallback, &refinement).unwrap();

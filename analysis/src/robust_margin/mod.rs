@@ -34,6 +34,14 @@
 //! batches of one point per core) and the continuation's forward and backward sweeps (side by
 //! side) use every core, with the same result on every run; the certificate's new frequencies
 //! start, like the continuation, from their neighbours' scalings.
+//!
+//! Two paths: the quasi-Newton bounds are computed along the curve twice, with the descents of
+//! the first D-G pass stopped at the best lower bound and then at the peak so far, and the two
+//! curves merged point by point (`path`: the lower upper bound, the higher lower bound; the
+//! certificate tries both paths' scalings on each interval). A bound of a local descent that
+//! is not run to convergence depends on its path; on the launcher this took the flexible grid
+//! margin from 1.0452 to 1.1008 and rigid 95 s's certified one from 0.9965 to 1.1971, for
+//! 60 % more time (docs/mu.md, "Two paths along the curve").
 
 use faer::{c64, Mat};
 use serde::Serialize;
@@ -41,9 +49,11 @@ use serde::Serialize;
 use crate::freq::{log_grid, FrequencyEvaluator};
 use crate::interval_dg::{certified_dg_upper, osborne_scalings, DgScalings, Refinement};
 use crate::mu::descent::DescentSettings;
-use crate::mu::quasi_newton::{upper_bound_quasi_newton, upper_bound_quasi_newton_from};
-use crate::mu::{mu_bounds, BlockStructure, MuError, MuSettings};
+use crate::mu::{BlockStructure, MuError, MuSettings};
 use crate::StateSpace;
+
+mod path;
+use path::{balanced_curve, dg_path, CurveState, PointBounds, StopAt};
 
 /// Largest Δ (rows) for which the D-G upper bound is the clarabel SDP; the quasi-Newton bound beyond.
 pub const SDP_MAX_ROWS: usize = 8;
@@ -200,180 +210,23 @@ fn margin(
     }
     let settings = &MuSettings { lower_bound: settings.lower_bound && known.is_none(), ..settings.clone() };
     let response = FrequencyEvaluator::new(sys).map_err(|e| MarginError::Numerical(e.to_string()))?;
-    // M(jω) = C (jωI − A)⁻¹ B + D
-    let evaluate = |w: f64| response.eval_checked(w).map_err(|e| MarginError::Numerical(e.to_string()));
-    // Lower bounds and balanced upper bounds everywhere.
-    let cheap = MuSettings { balanced_only: true, ..settings.clone() };
-    let mut curve = Vec::with_capacity(grid.len());
-    let mut best_lower: Option<(f64, f64, Mat<c64>)> =
-        known.as_ref().map(|k| (k.mu_lower, k.omega_rad_s, k.delta.clone()));
-    let mu_at = |w: f64, s: &MuSettings| -> Result<crate::mu::MuBounds, MarginError> {
-        let m = evaluate(w)?;
-        mu_bounds(m.as_ref(), blocks, s).map_err(|source| MarginError::Mu { omega_rad_s: w, source })
-    };
-    for &w in &grid {
-        let b = mu_at(w, &cheap)?;
-        if best_lower.as_ref().is_none_or(|(l, _, _)| b.lower > *l) {
-            best_lower = Some((b.lower, w, b.delta.clone()));
-        }
-        let lower = match &known {
-            Some(k) if w == k.omega_rad_s => k.mu_lower,
-            _ => b.lower,
-        };
-        curve.push(MuPoint { omega_rad_s: w, lower, upper: b.upper, sdp: false });
-    }
-    // D-G upper bounds, highest balanced bound first, while it can still beat the best: the SDP
-    // (clarabel) for small Δ, the quasi-Newton bound of `mu::quasi_newton` beyond (the SDP's dense KKT
-    // system costs seconds per solve from about 14 rows of Δ on, 19 min at 28 rows).
-    // (The quasi-Newton bound needs square blocks: anything else goes to the SDP.)
+    // D-G upper bounds: the SDP (clarabel) for small Δ, the quasi-Newton bound of
+    // `mu::quasi_newton` beyond (the SDP's dense KKT system costs seconds per solve from about
+    // 14 rows of Δ on, 19 min at 28 rows). (The quasi-Newton bound needs square blocks:
+    // anything else goes to the SDP.)
     let use_sdp = blocks.delta_rows() <= SDP_MAX_ROWS || blocks.blocks().iter().any(|b| b.rows() != b.cols());
-    // `floor`: the quasi-Newton descent may stop at the first certified bound at or below it (a
-    // point bounded by the best lower bound cannot set k_max's lower bound; 0 runs it out).
-    let dg_upper = |w: f64, floor: f64| -> Result<(f64, f64, Mat<c64>, DgScalings), MarginError> {
-        let m = evaluate(w)?;
-        let mu_err = |source| MarginError::Mu { omega_rad_s: w, source };
-        if use_sdp {
-            let b = mu_bounds(m.as_ref(), blocks, settings).map_err(mu_err)?;
-            Ok((b.upper, b.lower, b.delta, DgScalings { d_w: b.d, d_z: b.d_z, g: b.g }))
-        } else {
-            let qn = DescentSettings { stop_below: floor, ..QUASI_NEWTON };
-            let up = upper_bound_quasi_newton(m.as_ref(), blocks, &qn).map_err(mu_err)?;
-            let low = mu_bounds(m.as_ref(), blocks, &MuSettings { balanced_only: true, ..settings.clone() })
-                .map_err(mu_err)?;
-            if up.value <= low.upper {
-                Ok((up.value, low.lower, low.delta, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
-            } else {
-                Ok((low.upper, low.lower, low.delta, DgScalings { d_w: low.d, d_z: low.d_z, g: low.g }))
-            }
-        }
+    let bounds = PointBounds { response: &response, blocks, settings, use_sdp };
+    let balanced = balanced_curve(&bounds, &grid, known.as_ref())?;
+    // The SDP is convex and solved to its tolerance: one path. The quasi-Newton bound's two
+    // paths (module `path`) are merged point by point.
+    let (st, best_upper) = if use_sdp {
+        dg_path(&bounds, balanced, StopAt::BestLower)?
+    } else {
+        let (first, _) = dg_path(&bounds, balanced.clone(), StopAt::BestLower)?;
+        let (second, _) = dg_path(&bounds, balanced, StopAt::Peak)?;
+        first.merge(second, &bounds)?
     };
-    // The scalings of every frequency where a D-G bound was computed (for the interval
-    // certificate below).
-    let mut scalings: Vec<(f64, DgScalings)> = Vec::new();
-    let mut order: Vec<usize> = (0..curve.len()).collect();
-    order.sort_by(|&i, &j| curve[j].upper.total_cmp(&curve[i].upper));
-    let mut best_upper = floor_of(&best_lower);
-    // In batches of one point per core, highest balanced bound first: a batch may hold a point
-    // the sequential order would have skipped (the batch's first bound raising the best above
-    // it), which costs a core, never a bound.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut next = 0;
-    while next < order.len() && curve[order[next]].upper > best_upper {
-        let batch: Vec<usize> =
-            order[next..].iter().copied().take_while(|&i| curve[i].upper > best_upper).take(threads).collect();
-        next += batch.len();
-        let floor = floor_of(&best_lower);
-        let bounds = parallel_map(&batch, |&i| dg_upper(curve[i].omega_rad_s, floor));
-        for (&i, bound) in batch.iter().zip(bounds) {
-            best_upper = best_upper.max(take_dg(&mut curve[i], bound?, &mut scalings, &mut best_lower));
-        }
-    }
-    // Refine around the highest upper bound: bisect the neighbouring intervals until the peak
-    // stops growing by more than 0.1 %.
-    for _ in 0..6 {
-        let (i, _) =
-            curve
-                .iter()
-                .enumerate()
-                .fold((0, f64::NEG_INFINITY), |m, (i, p)| if p.upper > m.1 { (i, p.upper) } else { m });
-        let mut grew = false;
-        let neighbours: Vec<f64> = [i.checked_sub(1), Some(i + 1)]
-            .into_iter()
-            .flatten()
-            .filter(|&j| j < curve.len())
-            .map(|j| 0.5 * (curve[i].omega_rad_s + curve[j].omega_rad_s))
-            .collect();
-        for w in neighbours {
-            let (upper, lower, delta, sc) = dg_upper(w, floor_of(&best_lower))?;
-            scalings.push((w, sc));
-            if upper > best_upper * 1.001 {
-                grew = true;
-            }
-            best_upper = best_upper.max(upper);
-            if best_lower.as_ref().is_none_or(|(l, _, _)| lower > *l) {
-                best_lower = Some((lower, w, delta));
-            }
-            curve.push(MuPoint { omega_rad_s: w, lower, upper, sdp: true });
-            curve.sort_by(|a, b| a.omega_rad_s.total_cmp(&b.omega_rad_s));
-        }
-        if !grew {
-            break;
-        }
-    }
-    // The quasi-Newton bound at ω started from given scalings, with its certified value.
-    let warm = |w: f64, from: &DgScalings, floor: f64| -> Result<(f64, DgScalings), MarginError> {
-        let m = evaluate(w)?;
-        let qn = DescentSettings { stop_below: floor, ..QUASI_NEWTON };
-        let up = upper_bound_quasi_newton_from(m.as_ref(), blocks, &qn, &from.d_w, &from.g)
-            .map_err(|source| MarginError::Mu { omega_rad_s: w, source })?;
-        Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
-    };
-    // Continuation along the curve: the quasi-Newton bound is a local descent from Osborne's D,
-    // and the same descent started from a neighbouring frequency's final scalings often ends
-    // lower (the launcher's flexible curve jumped by 50 % between neighbours). Sweep the D-G
-    // points above the best lower bound (only they can set k_max's lower bound), forward then
-    // backward, re-starting each from the previous one's scalings and keeping what is lower,
-    // until the peak holds; then give a D-G bound to every grid point whose balanced bound is
-    // above the new peak, and sweep again.
-    if !use_sdp {
-        let scaled_at = |scalings: &[(f64, DgScalings)], w: f64| scalings.iter().position(|(x, _)| *x == w);
-        for _ in 0..CONTINUATION_SWEEPS {
-            let floor = floor_of(&best_lower);
-            let peak_before = best_upper;
-            // One sweep in one direction: each point re-started from the previous one's
-            // scalings (the improved ones where the previous point was improved in this
-            // sweep). Returns the improvements: (point, bound, scalings).
-            let sweep = |order: &Vec<usize>| -> Result<Vec<(usize, f64, DgScalings)>, MarginError> {
-                let mut improved: Vec<(usize, f64, DgScalings)> = Vec::new();
-                for pair in order.windows(2) {
-                    let (from, to) = (pair[0], pair[1]);
-                    if !(curve[from].sdp && curve[to].sdp) || curve[to].upper <= floor {
-                        continue;
-                    }
-                    let start = match improved.last() {
-                        Some((i, _, sc)) if *i == from => sc,
-                        _ => match scaled_at(&scalings, curve[from].omega_rad_s) {
-                            Some(k) => &scalings[k].1,
-                            None => continue,
-                        },
-                    };
-                    let (value, sc) = warm(curve[to].omega_rad_s, start, floor)?;
-                    if value < curve[to].upper * (1.0 - 1e-3) {
-                        improved.push((to, value, sc));
-                    }
-                }
-                Ok(improved)
-            };
-            // The forward and the backward sweeps run side by side from the same curve, and
-            // each point keeps the lower of what they found.
-            let forward: Vec<usize> = (0..curve.len()).collect();
-            let backward: Vec<usize> = forward.iter().rev().copied().collect();
-            for found in parallel_map(&[forward, backward], sweep) {
-                for (to, value, sc) in found? {
-                    if value < curve[to].upper {
-                        curve[to].upper = value;
-                        let w = curve[to].omega_rad_s;
-                        match scaled_at(&scalings, w) {
-                            Some(at) => scalings[at].1 = sc,
-                            None => scalings.push((w, sc)),
-                        }
-                    }
-                }
-            }
-            best_upper = curve.iter().filter(|p| p.sdp).map(|p| p.upper).fold(floor, f64::max);
-            // The grid's D-G bounds may now be needed further down the balanced ranking.
-            while let Some(i) = (0..curve.len())
-                .filter(|&i| !curve[i].sdp && curve[i].upper > best_upper)
-                .max_by(|&a, &b| curve[a].upper.total_cmp(&curve[b].upper))
-            {
-                let bound = dg_upper(curve[i].omega_rad_s, floor_of(&best_lower))?;
-                best_upper = best_upper.max(take_dg(&mut curve[i], bound, &mut scalings, &mut best_lower));
-            }
-            if best_upper >= peak_before * (1.0 - 1e-3) {
-                break;
-            }
-        }
-    }
+    let CurveState { curve, scalings, others, best_lower } = st;
     let omegas: Vec<f64> = curve.iter().map(|p| p.omega_rad_s).collect();
     let balanced_pieces = crate::interval::certified_balanced_pieces(sys, blocks, &omegas)
         .map_err(|e| MarginError::Numerical(format!("interval certificate: {e}")))?;
@@ -381,8 +234,10 @@ fn margin(
     // The D-G certificate: each interval with the scalings of its ends (Osborne's D where no
     // D-G bound was computed), capped interval by interval by the balanced one (both are
     // valid, so each interval keeps the lower).
-    let grid_scalings: Vec<(f64, Option<DgScalings>)> =
-        omegas.iter().map(|&w| (w, scalings.iter().find(|(x, _)| *x == w).map(|(_, s)| s.clone()))).collect();
+    let grid_scalings: Vec<(f64, Vec<DgScalings>)> = omegas
+        .iter()
+        .map(|&w| (w, scalings.iter().chain(&others).filter(|(x, _)| *x == w).map(|(_, s)| s.clone()).collect()))
+        .collect();
     let fallback = |w: f64| -> Result<DgScalings, crate::interval::IntervalError> {
         let m = response.eval_checked(w).map_err(|e| crate::interval::IntervalError::Numerical(e.to_string()))?;
         Ok(osborne_scalings(m.as_ref(), blocks))
@@ -403,7 +258,7 @@ fn margin(
         let mut best: Option<(f64, DgScalings)> = None;
         if !use_sdp {
             for (_, from) in [nearest(true), nearest(false)].into_iter().flatten() {
-                let (value, sc) = warm(w, from, best_upper).map_err(failed)?;
+                let (value, sc) = bounds.warm(w, from, best_upper).map_err(failed)?;
                 if best.as_ref().is_none_or(|b| value < b.0) {
                     best = Some((value, sc));
                 }
@@ -415,7 +270,7 @@ fn margin(
         match best {
             Some((value, sc)) if value <= best_upper => Ok(sc),
             _ => {
-                let (value, _, _, cold) = dg_upper(w, best_upper).map_err(failed)?;
+                let (value, _, _, cold) = bounds.dg(w, best_upper).map_err(failed)?;
                 Ok(match best {
                     Some((warm_value, sc)) if warm_value < value => sc,
                     _ => cold,
@@ -446,44 +301,6 @@ fn margin(
         k_max_lower_certified: k_certified,
         lower_bound_method: if known.is_some() { "parameter-space crossing" } else { "Δ-space iteration" },
     })
-}
-
-/// `f` of every item, one scoped thread per item (the callers pass at most one item per core).
-fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    if items.len() <= 1 {
-        return items.iter().map(&f).collect();
-    }
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items.iter().map(|item| scope.spawn(|| f(item))).collect();
-        handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
-    })
-}
-
-/// The best lower bound of µ found so far (0 before any): no upper bound over the grid can
-/// be below it.
-fn floor_of(best_lower: &Option<(f64, f64, Mat<c64>)>) -> f64 {
-    best_lower.as_ref().map_or(0.0, |b| b.0)
-}
-
-/// A grid point's D-G bound `(upper, lower, Δ, scalings)` taken into the curve: the point's
-/// upper bound replaced, its scalings kept, a better lower bound kept there and, if it is the
-/// best, as the margin's. Returns the upper bound.
-fn take_dg(
-    point: &mut MuPoint,
-    (upper, lower, delta, sc): (f64, f64, Mat<c64>, DgScalings),
-    scalings: &mut Vec<(f64, DgScalings)>,
-    best_lower: &mut Option<(f64, f64, Mat<c64>)>,
-) -> f64 {
-    scalings.push((point.omega_rad_s, sc));
-    point.upper = upper;
-    point.sdp = true;
-    if lower > point.lower {
-        point.lower = lower;
-        if best_lower.as_ref().is_none_or(|(l, _, _)| lower > *l) {
-            *best_lower = Some((lower, point.omega_rad_s, delta));
-        }
-    }
-    upper
 }
 
 #[cfg(test)]
