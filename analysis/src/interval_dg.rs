@@ -327,6 +327,8 @@ struct Piece {
     /// Not certified yet: left to `other` while that is below the supremum (`level`, `ends`
     /// are ∞ until it is).
     pending: bool,
+    /// Certified with its ends' first scalings only, others left to try.
+    untried: bool,
 }
 
 impl Piece {
@@ -367,27 +369,32 @@ pub fn certified_dg_upper(
     refinement: &Refinement,
 ) -> Result<Option<f64>, IntervalError> {
     let ev = FrequencyEvaluator::new(sys).map_err(|e| IntervalError::Numerical(e.to_string()))?;
-    // `s_hi` is empty for the interval that reaches ∞.
-    let certify = |lo: f64, hi: f64, s_lo: Vec<DgScalings>, s_hi: Vec<DgScalings>| -> Result<Piece, IntervalError> {
-        let mut level = f64::INFINITY;
-        for s in s_lo.iter().chain(&s_hi) {
-            // scalings that fail on this interval (R not negative definite, no level found)
-            // leave it to the others
-            if let Ok(Some(b)) = certify_dg_interval(sys, &ev, s, lo, hi, 30) {
-                level = level.min(b);
+    // `s_hi` is empty for the interval that reaches ∞. With `all` false only each end's first
+    // scalings are tried: the others are tried when the piece comes to hold the supremum (no
+    // piece below it can change the result).
+    let certify =
+        |lo: f64, hi: f64, s_lo: Vec<DgScalings>, s_hi: Vec<DgScalings>, all: bool| -> Result<Piece, IntervalError> {
+            let take = if all { usize::MAX } else { 1 };
+            let mut level = f64::INFINITY;
+            for s in s_lo.iter().take(take).chain(s_hi.iter().take(take)) {
+                // scalings that fail on this interval (R not negative definite, no level found)
+                // leave it to the others
+                if let Ok(Some(b)) = certify_dg_interval(sys, &ev, s, lo, hi, 30) {
+                    level = level.min(b);
+                }
             }
-        }
-        // each end's own level: the best of its scalings there
-        let own = |at: f64, set: &[DgScalings]| -> Result<f64, IntervalError> {
-            set.iter().try_fold(f64::INFINITY, |m, s| Ok(m.min(level_at(&ev, sys, s, at)?)))
+            // each end's own level: the best of its scalings there
+            let own = |at: f64, set: &[DgScalings]| -> Result<f64, IntervalError> {
+                set.iter().take(take).try_fold(f64::INFINITY, |m, s| Ok(m.min(level_at(&ev, sys, s, at)?)))
+            };
+            let untried = !all && (s_lo.len() > 1 || s_hi.len() > 1);
+            let mut ends = own(lo, &s_lo)?;
+            if !s_hi.is_empty() {
+                ends = ends.max(own(hi, &s_hi)?);
+            }
+            let inf = f64::INFINITY;
+            Ok(Piece { lo, hi, s_lo, s_hi, level, ends, cap: inf, other: inf, pending: false, untried })
         };
-        let mut ends = own(lo, &s_lo)?;
-        if !s_hi.is_empty() {
-            ends = ends.max(own(hi, &s_hi)?);
-        }
-        let inf = f64::INFINITY;
-        Ok(Piece { lo, hi, s_lo, s_hi, level, ends, cap: inf, other: inf, pending: false })
-    };
     let scalings = |k: usize| -> Result<Vec<DgScalings>, IntervalError> {
         if grid[k].1.is_empty() {
             Ok(vec![fallback(grid[k].0)?])
@@ -419,9 +426,10 @@ pub fn certified_dg_upper(
                 cap: inf,
                 other: cap(k),
                 pending: true,
+                untried: false,
             }
         } else {
-            Piece { other: cap(k), ..certify(grid[k].0, hi, scalings(k)?, s_hi)? }
+            Piece { other: cap(k), ..certify(grid[k].0, hi, scalings(k)?, s_hi, false)? }
         };
         sup = sup.max(piece.effective());
         pieces.push(piece);
@@ -431,7 +439,13 @@ pub fn certified_dg_upper(
         if pieces[i].pending {
             // The supremum came down to an interval left to its cap: certify it now.
             let p = pieces.swap_remove(i);
-            pieces.push(Piece { other: p.other, ..certify(p.lo, p.hi, p.s_lo, p.s_hi)? });
+            pieces.push(Piece { other: p.other, ..certify(p.lo, p.hi, p.s_lo, p.s_hi, false)? });
+            continue;
+        }
+        if pieces[i].untried {
+            // It holds the supremum with its ends' first scalings: try the others too.
+            let p = pieces.swap_remove(i);
+            pieces.push(Piece { cap: p.cap, other: p.other, ..certify(p.lo, p.hi, p.s_lo, p.s_hi, true)? });
             continue;
         }
         if budget == 0 {
@@ -446,7 +460,9 @@ pub fn certified_dg_upper(
         let s_mid = (refinement.scalings_at)(mid)?;
         let (cap, other) = (p.dg(), p.other);
         let p = pieces.swap_remove(i);
-        for mut half in [certify(p.lo, mid, p.s_lo, vec![s_mid.clone()])?, certify(mid, p.hi, vec![s_mid], p.s_hi)?] {
+        let halves =
+            [certify(p.lo, mid, p.s_lo, vec![s_mid.clone()], false)?, certify(mid, p.hi, vec![s_mid], p.s_hi, false)?];
+        for mut half in halves {
             // the parent's certificates still hold on each half
             (half.cap, half.other) = (cap, other);
             pieces.push(half);

@@ -35,13 +35,15 @@
 //! side) use every core, with the same result on every run; the certificate's new frequencies
 //! start, like the continuation, from their neighbours' scalings.
 //!
-//! Two paths: the quasi-Newton bounds are computed along the curve twice, with the descents of
-//! the first D-G pass stopped at the best lower bound and then at the peak so far, and the two
-//! curves merged point by point (`path`: the lower upper bound, the higher lower bound; the
-//! certificate tries both paths' scalings on each interval). A bound of a local descent that
-//! is not run to convergence depends on its path; on the launcher this took the flexible grid
-//! margin from 1.0452 to 1.1008 and rigid 95 s's certified one from 0.9965 to 1.1971, for
-//! 60 % more time (docs/mu.md, "Two paths along the curve").
+//! Two paths: the quasi-Newton bounds are computed along the curve twice, side by side on one
+//! thread each, with the descents of the first D-G pass stopped at the best lower bound on one
+//! and at the peak so far on the other, and the two curves merged point by point (`path`: the
+//! lower upper bound, the higher lower bound; the certificate tries both paths' scalings on the
+//! intervals that come to hold its supremum). A bound of a local descent that is not run to
+//! convergence depends on its path; on the launcher this took the flexible grid margin from
+//! 1.0452 to 1.1008 and rigid 95 s's certified one from 0.9965 to 1.1971, for 22 % more time
+//! (docs/mu.md, "Two paths along the curve"). One thread a path, the bounds no longer depend on
+//! the number of cores.
 
 use faer::{c64, Mat};
 use serde::Serialize;
@@ -219,12 +221,16 @@ fn margin(
     let balanced = balanced_curve(&bounds, &grid, known.as_ref())?;
     // The SDP is convex and solved to its tolerance: one path. The quasi-Newton bound's two
     // paths (module `path`) are merged point by point.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let (st, best_upper) = if use_sdp {
-        dg_path(&bounds, balanced, StopAt::BestLower)?
+        dg_path(&bounds, balanced, StopAt::BestLower, threads)?
     } else {
-        let (first, _) = dg_path(&bounds, balanced.clone(), StopAt::BestLower)?;
-        let (second, _) = dg_path(&bounds, balanced, StopAt::Peak)?;
-        first.merge(second, &bounds)?
+        // the two paths side by side, one thread each
+        let mut paths =
+            path::parallel_map(&[StopAt::BestLower, StopAt::Peak], |&stop| dg_path(&bounds, balanced.clone(), stop, 1))
+                .into_iter();
+        let (Some(first), Some(second)) = (paths.next(), paths.next()) else { unreachable!("two paths") };
+        first?.0.merge(second?.0, &bounds)?
     };
     let CurveState { curve, scalings, others, best_lower } = st;
     let omegas: Vec<f64> = curve.iter().map(|p| p.omega_rad_s).collect();

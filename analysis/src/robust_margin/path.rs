@@ -255,14 +255,15 @@ pub(super) fn dg_path(
     bounds: &PointBounds,
     mut st: CurveState,
     stop: StopAt,
+    threads: usize,
 ) -> Result<(CurveState, f64), MarginError> {
     let mut order: Vec<usize> = (0..st.curve.len()).collect();
     order.sort_by(|&i, &j| st.curve[j].upper.total_cmp(&st.curve[i].upper));
     let mut best_upper = st.floor();
-    // In batches of one point per core, highest balanced bound first: a batch may hold a point
-    // the sequential order would have skipped (the batch's first bound raising the best above
-    // it), which costs a core, never a bound.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // In batches of one point per thread, highest balanced bound first: a batch may hold a
+    // point the sequential order would have skipped (the batch's first bound raising the best
+    // above it), which costs a core, never a bound.
+    let threads = threads.max(1);
     let mut next = 0;
     while next < order.len() && st.curve[order[next]].upper > best_upper {
         let batch: Vec<usize> =
@@ -352,7 +353,9 @@ pub(super) fn dg_path(
         // point keeps the lower of what they found.
         let forward: Vec<usize> = (0..st.curve.len()).collect();
         let backward: Vec<usize> = forward.iter().rev().copied().collect();
-        for found in parallel_map(&[forward, backward], sweep) {
+        let both = [forward, backward];
+        let found = if threads > 1 { parallel_map(&both, sweep) } else { both.iter().map(sweep).collect() };
+        for found in found {
             for (to, value, sc) in found? {
                 if value < st.curve[to].upper {
                     st.lower_upper(to, value, sc);
@@ -402,8 +405,8 @@ mod tests {
             grid.sort_by(f64::total_cmp);
             grid.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-12));
             let start = balanced_curve(&bounds, &grid, Some(&known)).unwrap();
-            let (a, peak_a) = dg_path(&bounds, start.clone(), StopAt::BestLower).unwrap();
-            let (b, peak_b) = dg_path(&bounds, start, StopAt::Peak).unwrap();
+            let (a, peak_a) = dg_path(&bounds, start.clone(), StopAt::BestLower, 1).unwrap();
+            let (b, peak_b) = dg_path(&bounds, start, StopAt::Peak, 1).unwrap();
             let (merged, peak) = a.clone().merge(b.clone(), &bounds).unwrap();
             println!("peaks: {peak_a:.5} and {peak_b:.5}, merged {peak:.5}; {} other scalings", merged.others.len());
             assert!(peak <= peak_a.min(peak_b) * (1.0 + 1e-12), "merged peak {peak} above {peak_a} or {peak_b}");
