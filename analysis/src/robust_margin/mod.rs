@@ -41,9 +41,9 @@
 //! lower upper bound, the higher lower bound; the certificate tries both paths' scalings on the
 //! intervals that come to hold its supremum). A bound of a local descent that is not run to
 //! convergence depends on its path; on the launcher this took the flexible grid margin from
-//! 1.0452 to 1.1008 and rigid 95 s's certified one from 0.9965 to 1.1971, for 22 % more time
-//! (docs/mu.md, "Two paths along the curve"). One thread a path, the bounds no longer depend on
-//! the number of cores.
+//! 1.0452 to 1.1008 and rigid 95 s's certified one from 0.9965 to 1.1971, for 27 to 40 % more
+//! time (docs/mu.md, "Two paths along the curve"). One thread a path, the bounds no longer
+//! depend on the number of cores.
 
 use faer::{c64, Mat};
 use serde::Serialize;
@@ -72,8 +72,11 @@ const QUASI_NEWTON: DescentSettings = DescentSettings { max_iterations: 60, rel_
 const CONTINUATION_SWEEPS: usize = 4;
 
 /// New frequencies (each one D-G bound) the interval certificate may add where its supremum
-/// sits on an interval it bounds loosely.
-const CERTIFICATE_REFINEMENTS: usize = 16;
+/// sits on an interval it bounds loosely. On the launcher's flexible model at (55 s, 20 deg/s)
+/// the certified k_max was 0.9417 with 16, 1.0102 with 32, 1.0338 with 48 and 1.0431 with 96
+/// (the grid's 1.1008), for about 9 % more time at 48; the rigid models stop before 16
+/// (docs/mu.md, "Two paths along the curve").
+const CERTIFICATE_REFINEMENTS: usize = 48;
 
 /// Failures of the margin computation.
 #[derive(Debug, thiserror::Error)]
