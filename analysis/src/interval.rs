@@ -161,9 +161,9 @@ pub fn certified_balanced_pieces(
     let scaled = |w: f64| balanced_at(sys, &ev, blocks, w, MAX_SCALING_RATIO);
     let mut points: Vec<f64> = grid.to_vec();
     points.push(f64::INFINITY);
-    let mut pieces = Vec::with_capacity(grid.len());
-    for pair in points.windows(2) {
-        let (lo, hi) = (pair[0], pair[1]);
+    // the intervals are independent: on every core
+    let intervals: Vec<(f64, f64)> = points.windows(2).map(|p| (p[0], p[1])).collect();
+    crate::parallel::chunked_map(&intervals, |&(lo, hi)| {
         let ends = if hi.is_finite() { vec![lo, hi] } else { vec![lo] };
         let mut best: Option<f64> = None;
         for &at in &ends {
@@ -171,9 +171,10 @@ pub fn certified_balanced_pieces(
                 best = Some(best.map_or(g, |b| b.min(g)));
             }
         }
-        pieces.push(best);
-    }
-    Ok(pieces)
+        Ok(best)
+    })
+    .into_iter()
+    .collect()
 }
 
 /// D M D⁻¹ as a state-space system, with Osborne's per-block D of M(jω) at `omega_rad_s`:

@@ -15,6 +15,7 @@ pub mod lft_reduce;
 pub mod lqr;
 pub mod margins;
 pub mod mu;
+mod parallel;
 pub mod plot;
 pub mod riccati;
 pub mod robust_margin;

@@ -229,9 +229,10 @@ fn margin(
         dg_path(&bounds, balanced, StopAt::BestLower, threads)?
     } else {
         // the two paths side by side, one thread each
-        let mut paths =
-            path::parallel_map(&[StopAt::BestLower, StopAt::Peak], |&stop| dg_path(&bounds, balanced.clone(), stop, 1))
-                .into_iter();
+        let mut paths = crate::parallel::parallel_map(&[StopAt::BestLower, StopAt::Peak], |&stop| {
+            dg_path(&bounds, balanced.clone(), stop, 1)
+        })
+        .into_iter();
         let (Some(first), Some(second)) = (paths.next(), paths.next()) else { unreachable!("two paths") };
         first?.0.merge(second?.0, &bounds)?
     };
@@ -266,8 +267,12 @@ fn margin(
         };
         let mut best: Option<(f64, DgScalings)> = None;
         if !use_sdp {
-            for (_, from) in [nearest(true), nearest(false)].into_iter().flatten() {
-                let (value, sc) = bounds.warm(w, from, best_upper).map_err(failed)?;
+            // Both descents at once, on two cores, taken in order: the same result as one
+            // after the other, where the second only runs if the first misses the peak.
+            let starts: Vec<&DgScalings> =
+                [nearest(true), nearest(false)].into_iter().flatten().map(|(_, s)| s).collect();
+            for found in crate::parallel::parallel_map(&starts, |from| bounds.warm(w, from, best_upper)) {
+                let (value, sc) = found.map_err(failed)?;
                 if best.as_ref().is_none_or(|b| value < b.0) {
                     best = Some((value, sc));
                 }

@@ -16,6 +16,7 @@ use crate::interval_dg::DgScalings;
 use crate::mu::descent::DescentSettings;
 use crate::mu::quasi_newton::{upper_bound_quasi_newton, upper_bound_quasi_newton_from};
 use crate::mu::{mu_bounds, BlockStructure, MuBounds, MuSettings};
+use crate::parallel::parallel_map;
 
 /// The best lower bound of µ found: (µ, ω, its destabilising Δ).
 pub(super) type BestLower = Option<(f64, f64, Mat<c64>)>;
@@ -208,17 +209,6 @@ impl CurveState {
 /// be below it.
 pub(super) fn floor_of(best_lower: &BestLower) -> f64 {
     best_lower.as_ref().map_or(0.0, |b| b.0)
-}
-
-/// `f` of every item, one scoped thread per item (the callers pass at most one item per core).
-pub(super) fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    if items.len() <= 1 {
-        return items.iter().map(&f).collect();
-    }
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items.iter().map(|item| scope.spawn(|| f(item))).collect();
-        handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
-    })
 }
 
 /// The curve's start: the lower bound and the balanced upper bound at every frequency of
