@@ -354,9 +354,11 @@ pub struct Refinement<'a> {
 
 /// sup over ω ≥ 0 of a D-G upper bound of µ(M(jω)) certified between the points of `grid`
 /// (sorted, from 0; each with the scalings computed there: none, or several, e.g. from
-/// several descent paths): on each interval every scalings of either end tried, the best
-/// kept; `fallback(ω)` gives scalings where a point has none (e.g. Osborne's D with G = 0). The interval holding the supremum is split at its
-/// midpoint, with new scalings there, while that tightens it ([`Refinement`]). `caps[k]`, where
+/// several descent paths): on each interval the scalings of both ends tried, the best kept
+/// (a point's second and later scalings only once the interval holds the supremum);
+/// `fallback(ω)` gives scalings where a point has none (e.g. Osborne's D with G = 0). The
+/// interval holding the supremum is split at its midpoint, with new scalings there, while
+/// that tightens it ([`Refinement`]). `caps[k]`, where
 /// given, is a level already certified on grid interval k by another certificate (the balanced
 /// one of [`crate::interval::certified_balanced_pieces`]): each interval keeps the lower of
 /// the two, so the supremum is that of the better certificate interval by interval, never
@@ -526,6 +528,68 @@ mod tests {
             }
         }
         assert!(compared >= 2, "only {compared} models were unstable in the sweep's box");
+    }
+
+    /// Several scalings per grid point (as the margin's two descent paths give): with no
+    /// refinement, the certificate with both sets is at most the one with either set alone
+    /// (each interval keeps its best scalings, and a set tried only on the intervals that
+    /// come to hold the supremum changes nothing below it), and still at least 1 / the
+    /// smallest unstable point of a 41³ sweep of [−2, 2]³, on random three-parameter models.
+    /// The sets hold the descent's scalings at alternate points, so both together are
+    /// tighter than either.
+    #[test]
+    fn several_scalings_a_point_certify_at_most_either_set() {
+        use crate::test_models::{brute_force_k_max, exact_lft_system, random_three_parameter_model, Rng};
+        let mut rng = Rng(7);
+        let (mut compared, mut tighter) = (0, 0);
+        for _ in 0..3 {
+            let model = random_three_parameter_model(&mut rng);
+            let (sys, blocks) = exact_lft_system(&model);
+            let mut grid = vec![0.0];
+            grid.extend(crate::freq::log_grid(0.01, 100.0, 25));
+            let ev = FrequencyEvaluator::new(&sys).unwrap();
+            let fallback = |w: f64| -> Result<DgScalings, IntervalError> {
+                Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), &blocks))
+            };
+            let descent = |w: f64, steps: usize| -> DgScalings {
+                let m = ev.eval_checked(w).unwrap();
+                let settings = crate::mu::descent::DescentSettings { max_iterations: steps, ..Default::default() };
+                let up = crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), &blocks, &settings).unwrap();
+                DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }
+            };
+            let none = |_: f64| -> Result<DgScalings, IntervalError> { unreachable!("no refinement") };
+            let refinement = Refinement { scalings_at: &none, budget: 0, tolerance: 0.01 };
+            // each set with the descent's scalings at every other point, Osborne's at the rest
+            let set = |parity: usize| -> Vec<DgScalings> {
+                grid.iter()
+                    .enumerate()
+                    .map(|(k, &w)| if k % 2 == parity { descent(w, 60) } else { fallback(w).unwrap() })
+                    .collect()
+            };
+            let (a, b) = (set(0), set(1));
+            let with = |sets: &[&Vec<DgScalings>]| -> f64 {
+                let points: Vec<(f64, Vec<DgScalings>)> =
+                    grid.iter().enumerate().map(|(k, &w)| (w, sets.iter().map(|s| s[k].clone()).collect())).collect();
+                certified_dg_upper(&sys, &points, &[], &fallback, &refinement).unwrap().unwrap_or(f64::INFINITY)
+            };
+            let (only_a, only_b, both, both_b_first) = (with(&[&a]), with(&[&b]), with(&[&a, &b]), with(&[&b, &a]));
+            println!(
+                "certified µ: even points {only_a:.5}, odd points {only_b:.5}, both {both:.5} ({both_b_first:.5})"
+            );
+            for both in [both, both_b_first] {
+                assert!(both <= only_a.min(only_b) * (1.0 + 1e-12), "both {both} above {only_a} or {only_b}");
+            }
+            if both < only_a.min(only_b) * (1.0 - 1e-6) {
+                tighter += 1;
+            }
+            let (brute, _) = brute_force_k_max(&model);
+            if brute.is_finite() {
+                assert!(both >= (1.0 / brute) * (1.0 - 1e-9), "both {both} below 1/{brute}");
+                compared += 1;
+            }
+        }
+        assert!(compared >= 2, "only {compared} models were unstable in the sweep's box");
+        assert!(tighter >= 1, "both sets were never tighter than the better one alone");
     }
 
     /// M(s) = ω²/(s² + 2ζωs + ω²) with one real scalar block, D = 1 and a constant G = g: the

@@ -30,10 +30,8 @@
 //! re-started from their neighbours' scalings (continuation along the curve, docs/mu.md). A
 //! descent stops at the first certified bound at or below the best lower bound found so far:
 //! such a point cannot set the supremum, and stopping there changed no flexible peak
-//! (docs/mu.md, "Descents that stop at the best lower bound"). The grid's D-G bounds (in
-//! batches of one point per core) and the continuation's forward and backward sweeps (side by
-//! side) use every core, with the same result on every run; the certificate's new frequencies
-//! start, like the continuation, from their neighbours' scalings.
+//! (docs/mu.md, "Descents that stop at the best lower bound"). The certificate's new
+//! frequencies start, like the continuation, from their neighbours' scalings.
 //!
 //! Two paths: the quasi-Newton bounds are computed along the curve twice, side by side on one
 //! thread each, with the descents of the first D-G pass stopped at the best lower bound on one
@@ -43,7 +41,9 @@
 //! convergence depends on its path; on the launcher this took the flexible grid margin from
 //! 1.0452 to 1.1008 and rigid 95 s's certified one from 0.9965 to 1.1971, for 27 to 40 % more
 //! time (docs/mu.md, "Two paths along the curve"). One thread a path, the bounds no longer
-//! depend on the number of cores.
+//! depend on the number of cores. (The SDP's single path, for small Δ, takes its grid points in
+//! batches of one per core; the balanced certificate's intervals and a certificate refinement's
+//! two warm descents run on every core too, with the same result as one after the other.)
 
 use faer::{c64, Mat};
 use serde::Serialize;
@@ -74,8 +74,8 @@ const CONTINUATION_SWEEPS: usize = 4;
 /// New frequencies (each one D-G bound) the interval certificate may add where its supremum
 /// sits on an interval it bounds loosely. On the launcher's flexible model at (55 s, 20 deg/s)
 /// the certified k_max was 0.9417 with 16, 1.0102 with 32, 1.0338 with 48 and 1.0431 with 96
-/// (the grid's 1.1008), for about 9 % more time at 48; the rigid models stop before 16
-/// (docs/mu.md, "Two paths along the curve").
+/// (the grid's 1.1008), for 25 to 30 % more time at 48 than at 16; the rigid models stop
+/// before 16 (docs/mu.md, "Two paths along the curve").
 const CERTIFICATE_REFINEMENTS: usize = 48;
 
 /// Failures of the margin computation.
