@@ -35,6 +35,14 @@ pub struct DgScalings {
     pub g: Mat<c64>,
 }
 
+impl DgScalings {
+    /// The scalings of a structure with square blocks, D_w = D_z = D (the quasi-Newton and
+    /// descent bounds' D and G).
+    pub fn square(d: Mat<c64>, g: Mat<c64>) -> Self {
+        DgScalings { d_w: d.clone(), d_z: d, g }
+    }
+}
+
 fn inverse(x: &Mat<c64>) -> Result<Mat<c64>, IntervalError> {
     use faer::linalg::solvers::DenseSolveCore;
     let y = x.partial_piv_lu().inverse();
@@ -261,7 +269,7 @@ pub fn dg_piece(
         PieceScalings::Scalar => {
             let found = scalar_dg_bound(m.as_ref(), blocks, SCALAR_DG_EVALUATIONS, 0.5 * gamma).map_err(failed)?;
             let (d, g) = scalar_dg_matrices(blocks, &found);
-            (found.level, DgScalings { d_w: d.clone(), d_z: d, g })
+            (found.level, DgScalings::square(d, g))
         }
         PieceScalings::QuasiNewton => {
             let settings = crate::mu::descent::DescentSettings {
@@ -270,7 +278,7 @@ pub fn dg_piece(
             };
             let up =
                 crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), blocks, &settings).map_err(failed)?;
-            (up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
+            (up.value, DgScalings::square(up.d, up.g))
         }
     };
     if level >= gamma {
@@ -484,6 +492,14 @@ pub fn osborne_scalings(m: MatRef<c64>, blocks: &crate::mu::BlockStructure) -> D
 mod tests {
     use super::*;
 
+    /// The quasi-Newton bound's scalings at M(jω) after `steps` L-BFGS steps.
+    fn descent_at(ev: &FrequencyEvaluator, blocks: &crate::mu::BlockStructure, w: f64, steps: usize) -> DgScalings {
+        let m = ev.eval_checked(w).unwrap();
+        let settings = crate::mu::descent::DescentSettings { max_iterations: steps, ..Default::default() };
+        let up = crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), blocks, &settings).unwrap();
+        DgScalings::square(up.d, up.g)
+    }
+
     /// The balanced certificate as caps, interval by interval: the capped D-G certificate is
     /// at most the uncapped one and at most the balanced one, and still at least 1 / the
     /// smallest unstable point of a 41³ brute-force sweep of [−2, 2]³ (a certificate of sup µ
@@ -504,12 +520,7 @@ mod tests {
                 Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), &blocks))
             };
             // D-G scalings from 60 quasi-Newton steps, so that the two certificates differ
-            let scalings_at = |w: f64| -> Result<DgScalings, IntervalError> {
-                let m = ev.eval_checked(w).unwrap();
-                let settings = crate::mu::descent::DescentSettings { max_iterations: 60, ..Default::default() };
-                let up = crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), &blocks, &settings).unwrap();
-                Ok(DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
-            };
+            let scalings_at = |w: f64| -> Result<DgScalings, IntervalError> { Ok(descent_at(&ev, &blocks, w, 60)) };
             let refinement = Refinement { scalings_at: &scalings_at, budget: 4, tolerance: 0.01 };
             let points: Vec<(f64, Vec<DgScalings>)> =
                 grid.iter().map(|&w| (w, vec![scalings_at(w).unwrap()])).collect();
@@ -551,19 +562,13 @@ mod tests {
             let fallback = |w: f64| -> Result<DgScalings, IntervalError> {
                 Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), &blocks))
             };
-            let descent = |w: f64, steps: usize| -> DgScalings {
-                let m = ev.eval_checked(w).unwrap();
-                let settings = crate::mu::descent::DescentSettings { max_iterations: steps, ..Default::default() };
-                let up = crate::mu::quasi_newton::upper_bound_quasi_newton(m.as_ref(), &blocks, &settings).unwrap();
-                DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }
-            };
             let none = |_: f64| -> Result<DgScalings, IntervalError> { unreachable!("no refinement") };
             let refinement = Refinement { scalings_at: &none, budget: 0, tolerance: 0.01 };
             // each set with the descent's scalings at every other point, Osborne's at the rest
             let set = |parity: usize| -> Vec<DgScalings> {
                 grid.iter()
                     .enumerate()
-                    .map(|(k, &w)| if k % 2 == parity { descent(w, 60) } else { fallback(w).unwrap() })
+                    .map(|(k, &w)| if k % 2 == parity { descent_at(&ev, &blocks, w, 60) } else { fallback(w).unwrap() })
                     .collect()
             };
             let (a, b) = (set(0), set(1));

@@ -159,6 +159,18 @@ fn frequency_grid(sys: &StateSpace, points: usize) -> Result<Vec<f64>, MarginErr
     Ok(w)
 }
 
+/// The margin's frequencies: [`frequency_grid`] with at least two log points, and the known
+/// destabilising perturbation's frequency, once.
+fn margin_grid(sys: &StateSpace, points: usize, known: Option<&KnownLower>) -> Result<Vec<f64>, MarginError> {
+    let mut grid = frequency_grid(sys, points.max(2))?;
+    if let Some(k) = known {
+        grid.push(k.omega_rad_s);
+        grid.sort_by(f64::total_cmp);
+        grid.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-12));
+    }
+    Ok(grid)
+}
+
 /// A destabilising perturbation found by other means (for real parameters,
 /// [`crate::crossing::smallest_destabilising`]), checked by the caller: µ(M(jω)) ≥ `mu_lower`
 /// with Δ = `delta`, det(I − M(jω)Δ) = 0.
@@ -207,12 +219,7 @@ fn margin(
     if let Some(p) = poles.iter().find(|p| p.re >= 0.0) {
         return Err(MarginError::NominallyUnstable { re: p.re, im: p.im });
     }
-    let mut grid = frequency_grid(sys, grid_points.max(2))?;
-    if let Some(k) = &known {
-        grid.push(k.omega_rad_s);
-        grid.sort_by(f64::total_cmp);
-        grid.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-12));
-    }
+    let grid = margin_grid(sys, grid_points, known.as_ref())?;
     let settings = &MuSettings { lower_bound: settings.lower_bound && known.is_none(), ..settings.clone() };
     let response = FrequencyEvaluator::new(sys).map_err(|e| MarginError::Numerical(e.to_string()))?;
     // D-G upper bounds: the SDP (clarabel) for small Δ, the quasi-Newton bound of

@@ -76,7 +76,7 @@ impl PointBounds<'_> {
         let low = mu_bounds(m.as_ref(), self.blocks, &MuSettings { balanced_only: true, ..self.settings.clone() })
             .map_err(Self::err(w))?;
         Ok(if up.value <= low.upper {
-            (up.value, low.lower, low.delta, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g })
+            (up.value, low.lower, low.delta, DgScalings::square(up.d, up.g))
         } else {
             (low.upper, low.lower, low.delta, DgScalings { d_w: low.d, d_z: low.d_z, g: low.g })
         })
@@ -88,7 +88,7 @@ impl PointBounds<'_> {
         let qn = DescentSettings { stop_below: floor, ..QUASI_NEWTON };
         let up =
             upper_bound_quasi_newton_from(m.as_ref(), self.blocks, &qn, &from.d_w, &from.g).map_err(Self::err(w))?;
-        Ok((up.value, DgScalings { d_w: up.d.clone(), d_z: up.d, g: up.g }))
+        Ok((up.value, DgScalings::square(up.d, up.g)))
     }
 }
 
@@ -390,10 +390,7 @@ mod tests {
             let response = FrequencyEvaluator::new(&sys).unwrap();
             let settings = MuSettings { lower_bound: false, ..MuSettings::default() };
             let bounds = PointBounds { response: &response, blocks: &blocks, settings: &settings, use_sdp: false };
-            let mut grid = super::super::frequency_grid(&sys, 20).unwrap();
-            grid.push(known.omega_rad_s);
-            grid.sort_by(f64::total_cmp);
-            grid.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-12));
+            let grid = super::super::margin_grid(&sys, 20, Some(&known)).unwrap();
             let start = balanced_curve(&bounds, &grid, Some(&known)).unwrap();
             let (a, peak_a) = dg_path(&bounds, start.clone(), StopAt::BestLower, 1).unwrap();
             let (b, peak_b) = dg_path(&bounds, start, StopAt::Peak, 1).unwrap();
