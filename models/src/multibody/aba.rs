@@ -1,12 +1,13 @@
 //! Forward dynamics by the articulated-body algorithm, Featherstone 2008
 //! Table 7.1 p.132 (ABA): three passes over the tree, O(n) in the number of
 //! bodies, with multi-dof joints handled by the small matrices
-//! `U = IA S` (6 × nᵢ) and `D = Sᵀ U` (nᵢ × nᵢ, inverted through its LDLᵀ factors; plus the
-//! joint's armature on the diagonal, the modal joint's generalised masses).
+//! `U = IA S` (6 × nᵢ) and `D = Sᵀ U` (nᵢ × nᵢ, plus the joint's armature on the diagonal,
+//! the modal joint's generalised masses), inverted by [`super::small_spd`].
 
 use super::joint::JointKind;
 use super::kinematics::outward_pass;
 use super::model::{MultibodyModel, Workspace};
+use super::small_spd::{small_spd_inverse, spd_inverse6};
 use super::spatial::{cross_force, Force};
 use super::MultibodyError;
 use nalgebra::{Matrix2, Matrix6, SMatrix, Vector2, Vector6};
@@ -114,22 +115,21 @@ fn inward_and_outward(
         if matches!(body.joint.kind, JointKind::Free) {
             // The free joint (the launcher's hinge 1): S = 1, so U = IA, D = IA,
             // u = τ − pA. Its child hands its parent no inertia (IA − IA IA⁻¹ IA = 0)
-            // and the bias pA + IA IA⁻¹ u = τ. `d_inv` keeps the LDLᵀ factors of
-            // IA for pass 3, which solves one system instead of forming IA⁻¹.
-            let f = small_ldl(&ia, 6)
+            // and the bias pA + IA IA⁻¹ u = τ. `d_inv` keeps IA⁻¹ for pass 3.
+            let ia_inv = spd_inverse6(&ia)
                 .map_err(|pivot| MultibodyError::SingularArticulated { body: body.name.clone(), pivot })?;
             let tau_i = Vector6::from_column_slice(&ws.tau_tot[vr.clone()]);
             if let Some(p) = body.parent {
                 ws.pa[p] += ws.x_up[i].tr_apply_force(&tau_i);
             }
-            ws.d_inv[i] = f;
+            ws.d_inv[i] = ia_inv;
             ws.u[i] = tau_i - pa;
             continue;
         }
         if nd == 2 {
             // The 2-dof case (the universal joints of the segment chain and the nozzle's
             // gimbal) in fixed 6 × 2 and 2 × 2 arithmetic; D⁻¹ in closed form from its
-            // pivots, checked as `small_ldl` checks them.
+            // pivots, checked as [`super::small_spd`] checks them.
             let s2: SMatrix<f64, 6, 2> = ws.s[i].fixed_view::<6, 2>(0, 0).into_owned();
             let big_u: SMatrix<f64, 6, 2> = ia * s2;
             let d = s2.transpose() * big_u + Matrix2::new(body.joint.armature(0), 0.0, 0.0, body.joint.armature(1));
@@ -166,35 +166,18 @@ fn inward_and_outward(
             for k in 0..6 {
                 d[(k, k)] += body.joint.armature(k);
             }
-            // D = L diag(d) Lᵀ; with Y = L⁻¹ Uᵀ, U D⁻¹ Uᵀ = Yᵀ diag(1/d) Y and U D⁻¹ u =
-            // Yᵀ diag(1/d) L⁻¹ u: no inverse formed. `d_inv` keeps the factors for pass 3.
-            let f = small_ldl(&d, 6)
+            let d_inv = spd_inverse6(&d)
                 .map_err(|pivot| MultibodyError::SingularArticulated { body: body.name.clone(), pivot })?;
             let u = Vector6::from_column_slice(&ws.tau_tot[vr.clone()]) - s6.transpose() * pa;
             if let Some(p) = body.parent {
-                // [Y | L⁻¹ u] by one forward substitution on [Uᵀ | u]
-                let mut yu = SMatrix::<f64, 6, 7>::zeros();
-                yu.fixed_view_mut::<6, 6>(0, 0).copy_from(&big_u.transpose());
-                yu.set_column(6, &u);
-                for r in 1..6 {
-                    for k in 0..r {
-                        let l_rk = f[(r, k)];
-                        for c in 0..7 {
-                            yu[(r, c)] -= l_rk * yu[(k, c)];
-                        }
-                    }
-                }
-                let y: Matrix6<f64> = yu.fixed_view::<6, 6>(0, 0).into_owned();
-                let mut yu_scaled = yu;
-                for r in 0..6 {
-                    yu_scaled.row_mut(r).scale_mut(f[(r, r)]);
-                }
-                let ia_a = ia - y.transpose() * yu_scaled.fixed_view::<6, 6>(0, 0);
-                let pa_a = pa + ia_a * ws.c[i] + y.transpose() * yu_scaled.column(6);
+                // W = U D⁻¹: Ia = IA − W Uᵀ, pa = pA + Ia c + W u
+                let w = big_u * d_inv;
+                let ia_a = ia - w * big_u.transpose();
+                let pa_a = pa + ia_a * ws.c[i] + w * u;
                 hand_to_parent(ws, i, p, &ia_a, &pa_a);
             }
             ws.big_u[i] = big_u;
-            ws.d_inv[i] = f;
+            ws.d_inv[i] = d_inv;
             ws.u[i] = u;
             continue;
         }
@@ -251,7 +234,7 @@ fn inward_and_outward(
         let mut a = ws.x_up[i].apply_motion(&a_parent) + ws.c[i];
         if nd == 6 && matches!(body.joint.kind, JointKind::Free) {
             // q̈ = IA⁻¹ (u − IA a') = IA⁻¹ u − a', and a = a' + q̈ = IA⁻¹ u.
-            let a_free = ldl_solve(&ws.d_inv[i], 6, &ws.u[i]);
+            let a_free = ws.d_inv[i] * ws.u[i];
             for k in 0..6 {
                 qdd[vr.start + k] = a_free[k] - a[k];
             }
@@ -266,7 +249,7 @@ fn inward_and_outward(
             continue;
         }
         if nd == 6 {
-            let qdd_i = ldl_solve(&ws.d_inv[i], 6, &(ws.u[i] - ws.big_u[i].transpose() * a));
+            let qdd_i = ws.d_inv[i] * (ws.u[i] - ws.big_u[i].transpose() * a);
             qdd[vr.clone()].copy_from_slice(qdd_i.as_slice());
             ws.a[i] = a + ws.s[i] * qdd_i;
             continue;
@@ -296,114 +279,6 @@ fn hand_to_parent(ws: &mut Workspace, i: usize, p: usize, ia_a: &Matrix6<f64>, p
     let x = ws.x_up[i];
     ws.ia[p] += x.tr_congruence(ia_a);
     ws.pa[p] += x.tr_apply_force(pa_a);
-}
-
-/// Inverse of the symmetric positive-definite top-left `n × n` block of `d`
-/// (n ≤ 6) by LDLᵀ, in a fixed-size matrix (no allocation). Returns the
-/// offending pivot if the block is not positive definite.
-pub(crate) fn small_spd_inverse(d: &Matrix6<f64>, n: usize) -> Result<Matrix6<f64>, f64> {
-    let mut out = Matrix6::zeros();
-    if n == 1 {
-        // The common revolute case.
-        if d[(0, 0)].is_nan() || d[(0, 0)] <= 0.0 {
-            return Err(d[(0, 0)]);
-        }
-        out[(0, 0)] = 1.0 / d[(0, 0)];
-        return Ok(out);
-    }
-    let l = small_ldl(d, n)?;
-    for c in 0..n {
-        let mut e = Vector6::zeros();
-        e[c] = 1.0;
-        out.set_column(c, &ldl_solve(&l, n, &e));
-    }
-    Ok(out)
-}
-
-/// The factorisation `L diag(d) Lᵀ` of the top-left `n × n` block of `m`
-/// (L unit lower triangular), stored in one matrix: L below the diagonal and
-/// `1 / d_j` on it, so that [`ldl_solve`] multiplies where a Cholesky solve
-/// would take square roots and divide. `d_j` is the square of the Cholesky
-/// pivot `L_jj`; the offending `d_j` is returned if the block is not positive
-/// definite (relative to its largest diagonal entry).
-fn small_ldl(m: &Matrix6<f64>, n: usize) -> Result<Matrix6<f64>, f64> {
-    // the size known at compile time: the loops unroll (the free joint's 6 × 6 is on the
-    // simulator's hot path)
-    match n {
-        6 => small_ldl_n::<6>(m),
-        5 => small_ldl_n::<5>(m),
-        4 => small_ldl_n::<4>(m),
-        3 => small_ldl_n::<3>(m),
-        2 => small_ldl_n::<2>(m),
-        1 => small_ldl_n::<1>(m),
-        _ => Ok(Matrix6::zeros()),
-    }
-}
-
-fn small_ldl_n<const N: usize>(m: &Matrix6<f64>) -> Result<Matrix6<f64>, f64> {
-    let n = N;
-    let scale = (0..n).map(|k| m[(k, k)].abs()).fold(0.0, f64::max);
-    let mut f = Matrix6::zeros();
-    let mut d = [0.0; 6];
-    for j in 0..n {
-        // w_k = L_jk d_k
-        let mut w = [0.0; 6];
-        let mut dj = m[(j, j)];
-        for k in 0..j {
-            w[k] = f[(j, k)] * d[k];
-            dj -= f[(j, k)] * w[k];
-        }
-        if dj.is_nan() || dj <= 1e-14 * scale {
-            return Err(dj);
-        }
-        d[j] = dj;
-        let inv = 1.0 / dj;
-        f[(j, j)] = inv;
-        for i in j + 1..n {
-            let mut s = m[(i, j)];
-            for k in 0..j {
-                s -= f[(i, k)] * w[k];
-            }
-            f[(i, j)] = s * inv;
-        }
-    }
-    Ok(f)
-}
-
-/// `x` with `L diag(d) Lᵀ x = b` on the top `n` entries, the factors from [`small_ldl`].
-fn ldl_solve(f: &Matrix6<f64>, n: usize, b: &Vector6<f64>) -> Vector6<f64> {
-    match n {
-        6 => ldl_solve_n::<6>(f, b),
-        5 => ldl_solve_n::<5>(f, b),
-        4 => ldl_solve_n::<4>(f, b),
-        3 => ldl_solve_n::<3>(f, b),
-        2 => ldl_solve_n::<2>(f, b),
-        1 => ldl_solve_n::<1>(f, b),
-        _ => Vector6::zeros(),
-    }
-}
-
-fn ldl_solve_n<const N: usize>(f: &Matrix6<f64>, b: &Vector6<f64>) -> Vector6<f64> {
-    let n = N;
-    let mut y = Vector6::zeros();
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= f[(i, k)] * y[k];
-        }
-        y[i] = s;
-    }
-    for i in 0..n {
-        y[i] *= f[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut s = y[i];
-        for k in i + 1..n {
-            s -= f[(k, i)] * y[k];
-        }
-        y[i] = s;
-    }
-    y
 }
 
 #[cfg(test)]

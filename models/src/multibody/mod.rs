@@ -13,6 +13,7 @@
 //! * [`crba`]: joint-space inertia matrix and the Lagrange route
 //!   `H q̈ = τ − C` (Cholesky), O(n³);
 //! * [`rnea`]: inverse dynamics and bias forces, O(n);
+//! * `small_spd`: the small SPD inverses and LDLᵀ of ABA's joint inertias;
 //! * [`kinematics`]: poses, velocities, accelerations, specific force;
 //! * [`energy`]: kinetic and potential energy, spatial momentum;
 //! * [`integrate`]: RK4 and Dormand–Prince 5(4) on an [`OdeSystem`];
@@ -32,6 +33,7 @@ pub mod joint;
 pub mod kinematics;
 pub mod model;
 pub mod rnea;
+pub(crate) mod small_spd;
 pub mod spatial;
 pub mod system;
 #[cfg(test)]
