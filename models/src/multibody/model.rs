@@ -346,7 +346,7 @@ fn check_inertia(name: &str, i: &RigidInertia) -> Result<(), MultibodyError> {
 
 /// Preallocated buffers of the dynamics algorithms, one entry per body
 /// (book names: `x_up` = Xup, `s` = S, `c`, `ia` = IA, `pa` = pA, `big_u` =
-/// U, `d_inv` = D⁻¹ (for a free joint the LDLᵀ factors of D = IA), `u`, `ic` = composite inertia). Results of the last
+/// U, `d_inv` = D⁻¹ (for a free joint IA⁻¹), `u`, `ic` = composite inertia). Results of the last
 /// call stay readable: poses, velocities, accelerations.
 #[derive(Debug, Clone)]
 pub struct Workspace {

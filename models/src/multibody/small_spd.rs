@@ -51,12 +51,13 @@ fn symmetrised(m: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 /// The inverse of a symmetric 3 × 3 matrix by its cofactors (the upper triangle read), or the
-/// first LDLᵀ pivot at most `tol`: `a₁₁`, `Δ₂ / a₁₁`, `det / Δ₂`.
+/// first LDLᵀ pivot at most `tol`: `a₁₁`, `Δ₂ / a₁₁`, `det / Δ₂`. The pivots are compared
+/// multiplied out (`Δ₂ ≤ tol a₁₁`, with `a₁₁ > 0` by then), so that the only division on the
+/// way to the inverse is `1 / det`; written `!(x > y)` so that a NaN is refused too.
 fn sym3_inverse(m: &Matrix3<f64>, tol: f64) -> Result<Matrix3<f64>, f64> {
     let (a, b, c) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
     let (d, e, f) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
-    let refused = |pivot: f64| pivot.is_nan() || pivot <= tol;
-    if refused(a) {
+    if !(a > tol) {
         return Err(a);
     }
     // cofactors; c22 = Δ₂
@@ -66,14 +67,12 @@ fn sym3_inverse(m: &Matrix3<f64>, tol: f64) -> Result<Matrix3<f64>, f64> {
     let c11 = a * f - c * c;
     let c12 = b * c - a * e;
     let c22 = a * d - b * b;
-    let pivot2 = c22 / a;
-    if refused(pivot2) {
-        return Err(pivot2);
+    if !(c22 > tol * a) {
+        return Err(c22 / a);
     }
     let det = a * c00 + b * c01 + c * c02;
-    let pivot3 = det / c22;
-    if refused(pivot3) {
-        return Err(pivot3);
+    if !(det > tol * c22) {
+        return Err(det / c22);
     }
     let inv_det = 1.0 / det;
     Ok(Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22) * inv_det)
