@@ -53,11 +53,12 @@ fn symmetrised(m: &Matrix3<f64>) -> Matrix3<f64> {
 /// The inverse of a symmetric 3 × 3 matrix by its cofactors (the upper triangle read), or the
 /// first LDLᵀ pivot at most `tol`: `a₁₁`, `Δ₂ / a₁₁`, `det / Δ₂`. The pivots are compared
 /// multiplied out (`Δ₂ ≤ tol a₁₁`, with `a₁₁ > 0` by then), so that the only division on the
-/// way to the inverse is `1 / det`; written `!(x > y)` so that a NaN is refused too.
+/// way to the inverse is `1 / det`.
 fn sym3_inverse(m: &Matrix3<f64>, tol: f64) -> Result<Matrix3<f64>, f64> {
     let (a, b, c) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
     let (d, e, f) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
-    if !(a > tol) {
+    let refused = |x: f64, floor: f64| x.is_nan() || x <= floor;
+    if refused(a, tol) {
         return Err(a);
     }
     // cofactors; c22 = Δ₂
@@ -67,11 +68,11 @@ fn sym3_inverse(m: &Matrix3<f64>, tol: f64) -> Result<Matrix3<f64>, f64> {
     let c11 = a * f - c * c;
     let c12 = b * c - a * e;
     let c22 = a * d - b * b;
-    if !(c22 > tol * a) {
+    if refused(c22, tol * a) {
         return Err(c22 / a);
     }
     let det = a * c00 + b * c01 + c * c02;
-    if !(det > tol * c22) {
+    if refused(det, tol * c22) {
         return Err(det / c22);
     }
     let inv_det = 1.0 / det;
