@@ -44,8 +44,8 @@ pub(crate) fn spd_inverse6(m: &Matrix6<f64>) -> Result<Matrix6<f64>, f64> {
     Ok(out)
 }
 
-/// `(m + mᵀ) / 2`: a product of symmetric factors is symmetric only to rounding, and the
-/// articulated inertias handed on from these inverses are meant to be exactly symmetric.
+/// `(m + mᵀ) / 2`: a product of symmetric factors is symmetric only to rounding; the inverse is
+/// returned exactly symmetric (its test checks it), as the matrix it inverts is.
 fn symmetrised(m: &Matrix3<f64>) -> Matrix3<f64> {
     (m + m.transpose()) * 0.5
 }
