@@ -27,9 +27,7 @@ const PIVOT_TOLERANCE: f64 = 1e-14;
 /// The pivots of `m` are those of `A` and then those of `S`.
 pub(crate) fn spd_inverse6(m: &Matrix6<f64>) -> Result<Matrix6<f64>, f64> {
     let tol = PIVOT_TOLERANCE * (0..6).map(|k| m[(k, k)].abs()).fold(0.0, f64::max);
-    let a: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    let b: Matrix3<f64> = m.fixed_view::<3, 3>(0, 3).into_owned();
-    let c: Matrix3<f64> = m.fixed_view::<3, 3>(3, 3).into_owned();
+    let (a, b, c) = (block3(m, 0, 0), block3(m, 0, 3), block3(m, 3, 3));
     let a_inv = sym3_inverse(&a, tol)?;
     let f = a_inv * b;
     let s = symmetrised(&(c - b.transpose() * f));
@@ -42,6 +40,13 @@ pub(crate) fn spd_inverse6(m: &Matrix6<f64>) -> Result<Matrix6<f64>, f64> {
     out.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-f_s.transpose()));
     out.fixed_view_mut::<3, 3>(3, 3).copy_from(&s_inv);
     Ok(out)
+}
+
+/// The 3 × 3 block of `m` from `(r, c)`, entry by entry: a view's `into_owned` goes through
+/// nalgebra's generic iterator copy, which was 2 % of a modal flight.
+#[inline]
+fn block3(m: &Matrix6<f64>, r: usize, c: usize) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| m[(r + i, c + j)])
 }
 
 /// `(m + mᵀ) / 2`: a product of symmetric factors is symmetric only to rounding; the inverse is
