@@ -493,6 +493,22 @@ mod tests {
     use super::*;
 
     /// The quasi-Newton bound's scalings at M(jω) after `steps` L-BFGS steps.
+    /// The certificate tests' grid: ω = 0 and 25 log-spaced points from 0.01 to 100 rad/s.
+    fn test_grid() -> Vec<f64> {
+        let mut grid = vec![0.0];
+        grid.extend(crate::freq::log_grid(0.01, 100.0, 25));
+        grid
+    }
+
+    /// Osborne's scalings at `w`, the certificate's fallback where no D-G bound was computed.
+    fn osborne_at(
+        ev: &FrequencyEvaluator,
+        blocks: &crate::mu::BlockStructure,
+        w: f64,
+    ) -> Result<DgScalings, IntervalError> {
+        Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), blocks))
+    }
+
     fn descent_at(ev: &FrequencyEvaluator, blocks: &crate::mu::BlockStructure, w: f64, steps: usize) -> DgScalings {
         let m = ev.eval_checked(w).unwrap();
         let settings = crate::mu::descent::DescentSettings { max_iterations: steps, ..Default::default() };
@@ -513,12 +529,9 @@ mod tests {
         for _ in 0..3 {
             let model = random_three_parameter_model(&mut rng);
             let (sys, blocks) = exact_lft_system(&model);
-            let mut grid = vec![0.0];
-            grid.extend(crate::freq::log_grid(0.01, 100.0, 25));
+            let grid = test_grid();
             let ev = FrequencyEvaluator::new(&sys).unwrap();
-            let fallback = |w: f64| -> Result<DgScalings, IntervalError> {
-                Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), &blocks))
-            };
+            let fallback = |w: f64| osborne_at(&ev, &blocks, w);
             // D-G scalings from 60 quasi-Newton steps, so that the two certificates differ
             let scalings_at = |w: f64| -> Result<DgScalings, IntervalError> { Ok(descent_at(&ev, &blocks, w, 60)) };
             let refinement = Refinement { scalings_at: &scalings_at, budget: 4, tolerance: 0.01 };
@@ -556,12 +569,9 @@ mod tests {
         for _ in 0..3 {
             let model = random_three_parameter_model(&mut rng);
             let (sys, blocks) = exact_lft_system(&model);
-            let mut grid = vec![0.0];
-            grid.extend(crate::freq::log_grid(0.01, 100.0, 25));
+            let grid = test_grid();
             let ev = FrequencyEvaluator::new(&sys).unwrap();
-            let fallback = |w: f64| -> Result<DgScalings, IntervalError> {
-                Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), &blocks))
-            };
+            let fallback = |w: f64| osborne_at(&ev, &blocks, w);
             let none = |_: f64| -> Result<DgScalings, IntervalError> { unreachable!("no refinement") };
             let refinement = Refinement { scalings_at: &none, budget: 0, tolerance: 0.01 };
             // each set with the descent's scalings at every other point, Osborne's at the rest

@@ -138,8 +138,8 @@ fn block_sqrt(d: &Mat<c64>, blocks: &BlockStructure) -> Option<(Mat<c64>, Mat<c6
 /// pulls and the soft maximum's minimiser is not β's. Starting at 10⁻³, `synth mu --p0 20
 /// --points 30` certified k_max ≥ 0.9463 on the flexible model at 55 s (0.8593 before; grid
 /// bound 1.0452, 0.8727 before) and 1.0110, 0.9965 and 1.6111 on the rigid ones at 55, 95 and
-/// 15 s (0.9214, 0.9783, 1.3443), with the margin's single path of that day. Levels of 3·10⁻³, 2·10⁻³, 5·10⁻⁴ and 3·10⁻⁴, each alone,
-/// did worse on at least one of the four; 10⁻³ with no level after it did up to 1.3 % better
+/// 15 s (0.9214, 0.9783, 1.3443), with the margin's single path of that day. Levels of
+/// 3·10⁻³, 2·10⁻³, 5·10⁻⁴ and 3·10⁻⁴, each alone, did worse on at least one of the four; 10⁻³ with no level after it did up to 1.3 % better
 /// on the launcher but stalls at kinks (the unit test's random case 2: 16 % above the SDP,
 /// 9.7 % with the levels after it; docs/mu.md, "The smoothing level, 10⁻³ first").
 const SMOOTHING: [f64; 6] = [1e-3, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5];
