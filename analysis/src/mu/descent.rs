@@ -80,18 +80,39 @@ fn pencil_all(
     d: &Mat<c64>,
     g: &Mat<c64>,
 ) -> Option<(Vec<f64>, Mat<c64>, Mat<c64>)> {
-    let pencil = BlockPencil::new(m, blocks, d, g)?;
-    let eig = pencil.k.self_adjoint_eigen(Side::Lower).ok()?;
-    let n = pencil.k.nrows();
-    let lams: Vec<f64> = (0..n).map(|i| eig.S().column_vector()[i].re).collect();
-    if lams.iter().any(|x| !x.is_finite()) {
-        return None;
+    let eig = PencilEigen::new(m, blocks, d, g)?;
+    let (v, w) = eig.vectors();
+    Some((eig.lams, v, w))
+}
+
+/// The whitened pencil's eigen-decomposition: the eigenvalues (ascending) and what maps its
+/// eigenvectors back to the pencil's.
+struct PencilEigen {
+    lams: Vec<f64>,
+    eig: faer::linalg::solvers::SelfAdjointEigen<c64>,
+    pencil: BlockPencil,
+}
+
+impl PencilEigen {
+    /// None if D is not positive definite or an eigenvalue is not finite.
+    fn new(m: MatRef<c64>, blocks: &BlockStructure, d: &Mat<c64>, g: &Mat<c64>) -> Option<Self> {
+        let pencil = BlockPencil::new(m, blocks, d, g)?;
+        let eig = pencil.k.self_adjoint_eigen(Side::Lower).ok()?;
+        let n = pencil.k.nrows();
+        let lams: Vec<f64> = (0..n).map(|i| eig.S().column_vector()[i].re).collect();
+        if lams.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        Some(Self { lams, eig, pencil })
     }
-    let u = eig.U();
-    // v = L⁻* u and w = M v = L⁻* (P u), since M L⁻* = L⁻* P.
-    let v = pencil.apply_l_inv_adjoint(u);
-    let w = pencil.apply_l_inv_adjoint((&pencil.p * u).as_ref());
-    Some((lams, v, w))
+
+    /// V and W = M V: v = L⁻* u and w = M v = L⁻* (P u), since M L⁻* = L⁻* P.
+    fn vectors(&self) -> (Mat<c64>, Mat<c64>) {
+        let u = self.eig.U();
+        let v = self.pencil.apply_l_inv_adjoint(u);
+        let w = self.pencil.apply_l_inv_adjoint((&self.pencil.p * u).as_ref());
+        (v, w)
+    }
 }
 
 /// The whitened pencil K = L⁻¹ H L⁻* (D = L L*) built block by block. With P = L* M L⁻* and
@@ -159,65 +180,95 @@ impl BlockPencil {
 }
 
 /// The soft maximum f_τ = λ̄ + τ log Σ exp((λ_i − λ̄)/τ) of the pencil's eigenvalues, and its
-/// gradient in (D, G) projected on the structure (a smooth majorant of β², tight as τ → 0).
-pub(super) fn soft_objective(
+/// gradient in (D, G) projected on the structure (a smooth majorant of β², tight as τ → 0). The
+/// optimisers use [`SoftPoint`], which forms the gradient only where it is needed.
+#[cfg(test)]
+fn soft_objective(
     m: MatRef<c64>,
     blocks: &BlockStructure,
     d: &Mat<c64>,
     g: &Mat<c64>,
     tau: f64,
 ) -> Option<(f64, f64, Mat<c64>, Mat<c64>)> {
-    let (lams, v, w) = pencil_all(m, blocks, d, g)?;
-    let n = lams.len();
-    let top = lams[n - 1];
-    let weights: Vec<f64> = lams.iter().map(|l| ((l - top) / tau).exp()).collect();
-    let total: f64 = weights.iter().sum();
-    let f = top + tau * total.ln();
-    // The eigenvalues that weigh in the soft maximum, with their weights p_i.
-    let active: Vec<usize> = (0..n).filter(|&i| weights[i] / total >= 1e-12).collect();
-    let p: Vec<f64> = active.iter().map(|&i| weights[i] / total).collect();
-    // Block by block, ∂f/∂D = W P W* − V P Λ V* and ∂f/∂G = j (W P V* − V P W*) (the gradient of
-    // the module comment, weighted by the soft maximum), as products of the active columns:
-    // one gemm each instead of a scalar loop over (eigenvalue, row, column).
-    let w_act = Mat::from_fn(n, active.len(), |r, c| w[(r, active[c])]);
-    let v_act = Mat::from_fn(n, active.len(), |r, c| v[(r, active[c])]);
-    let w_p = Mat::from_fn(n, active.len(), |r, c| w_act[(r, c)] * p[c]);
-    let v_pl = Mat::from_fn(n, active.len(), |r, c| v_act[(r, c)] * (p[c] * lams[active[c]]));
-    let offs = blocks.offsets();
-    let jj = c64::new(0.0, 1.0);
-    let mut gd = Mat::<c64>::zeros(n, n);
-    let mut gg = Mat::<c64>::zeros(n, n);
-    for (bi, b) in blocks.blocks().iter().enumerate() {
-        let (o, k) = (offs[bi].0, b.rows());
-        let (wb, vb) = (w_act.as_ref().subrows(o, k), v_act.as_ref().subrows(o, k));
-        let (wpb, vplb) = (w_p.as_ref().subrows(o, k), v_pl.as_ref().subrows(o, k));
-        match b {
-            Block::RepeatedReal(_) | Block::RepeatedComplex(_) => {
-                let dblk = wpb * wb.adjoint() - vplb * vb.adjoint();
-                gd.as_mut().submatrix_mut(o, o, k, k).copy_from(&dblk);
-                if matches!(b, Block::RepeatedReal(_)) {
-                    let x = wpb * vb.adjoint();
-                    for r in 0..k {
-                        for c in 0..k {
-                            gg[(o + r, o + c)] = jj * (x[(r, c)] - x[(c, r)].conj());
+    let point = SoftPoint::new(m, blocks, d, g, tau)?;
+    let (gd, gg) = point.gradient(blocks);
+    Some((point.f, point.top, gd, gg))
+}
+
+/// f_τ and λ̄ at one (D, G), with what its gradient needs: the eigenvectors of the whitened
+/// pencil. A line search reads f at every trial and the gradient at the accepted one only (on
+/// the launcher's bench about a third of the quasi-Newton's trials are refused), so the
+/// eigenvectors are mapped back (`v = L⁻* u`, `w = L⁻* P u`) and the gradient assembled only
+/// when asked for: the same operations as forming them at once, so the same bits.
+pub(super) struct SoftPoint {
+    pub(super) f: f64,
+    pub(super) top: f64,
+    weights: Vec<f64>,
+    total: f64,
+    eig: PencilEigen,
+}
+
+impl SoftPoint {
+    pub(super) fn new(m: MatRef<c64>, blocks: &BlockStructure, d: &Mat<c64>, g: &Mat<c64>, tau: f64) -> Option<Self> {
+        let eig = PencilEigen::new(m, blocks, d, g)?;
+        let top = eig.lams[eig.lams.len() - 1];
+        let weights: Vec<f64> = eig.lams.iter().map(|l| ((l - top) / tau).exp()).collect();
+        let total: f64 = weights.iter().sum();
+        let f = top + tau * total.ln();
+        Some(Self { f, top, weights, total, eig })
+    }
+
+    /// ∂f/∂D and ∂f/∂G, block by block.
+    pub(super) fn gradient(&self, blocks: &BlockStructure) -> (Mat<c64>, Mat<c64>) {
+        let (lams, weights, total) = (&self.eig.lams, &self.weights, self.total);
+        let n = lams.len();
+        let (v, w) = self.eig.vectors();
+        // The eigenvalues that weigh in the soft maximum, with their weights p_i.
+        let active: Vec<usize> = (0..n).filter(|&i| weights[i] / total >= 1e-12).collect();
+        let p: Vec<f64> = active.iter().map(|&i| weights[i] / total).collect();
+        // Block by block, ∂f/∂D = W P W* − V P Λ V* and ∂f/∂G = j (W P V* − V P W*) (the gradient of
+        // the module comment, weighted by the soft maximum), as products of the active columns:
+        // one gemm each instead of a scalar loop over (eigenvalue, row, column).
+        let w_act = Mat::from_fn(n, active.len(), |r, c| w[(r, active[c])]);
+        let v_act = Mat::from_fn(n, active.len(), |r, c| v[(r, active[c])]);
+        let w_p = Mat::from_fn(n, active.len(), |r, c| w_act[(r, c)] * p[c]);
+        let v_pl = Mat::from_fn(n, active.len(), |r, c| v_act[(r, c)] * (p[c] * lams[active[c]]));
+        let offs = blocks.offsets();
+        let jj = c64::new(0.0, 1.0);
+        let mut gd = Mat::<c64>::zeros(n, n);
+        let mut gg = Mat::<c64>::zeros(n, n);
+        for (bi, b) in blocks.blocks().iter().enumerate() {
+            let (o, k) = (offs[bi].0, b.rows());
+            let (wb, vb) = (w_act.as_ref().subrows(o, k), v_act.as_ref().subrows(o, k));
+            let (wpb, vplb) = (w_p.as_ref().subrows(o, k), v_pl.as_ref().subrows(o, k));
+            match b {
+                Block::RepeatedReal(_) | Block::RepeatedComplex(_) => {
+                    let dblk = wpb * wb.adjoint() - vplb * vb.adjoint();
+                    gd.as_mut().submatrix_mut(o, o, k, k).copy_from(&dblk);
+                    if matches!(b, Block::RepeatedReal(_)) {
+                        let x = wpb * vb.adjoint();
+                        for r in 0..k {
+                            for c in 0..k {
+                                gg[(o + r, o + c)] = jj * (x[(r, c)] - x[(c, r)].conj());
+                            }
                         }
                     }
                 }
-            }
-            Block::FullComplex { .. } => {
-                let mut t = 0.0;
-                for c in 0..active.len() {
-                    for r in 0..k {
-                        t += (wpb[(r, c)] * wb[(r, c)].conj()).re - (vplb[(r, c)] * vb[(r, c)].conj()).re;
+                Block::FullComplex { .. } => {
+                    let mut t = 0.0;
+                    for c in 0..active.len() {
+                        for r in 0..k {
+                            t += (wpb[(r, c)] * wb[(r, c)].conj()).re - (vplb[(r, c)] * vb[(r, c)].conj()).re;
+                        }
                     }
-                }
-                for r in 0..k {
-                    gd[(o + r, o + r)] = c64::new(t / k as f64, 0.0);
+                    for r in 0..k {
+                        gd[(o + r, o + r)] = c64::new(t / k as f64, 0.0);
+                    }
                 }
             }
         }
+        (gd, gg)
     }
-    Some((f, top, gd, gg))
 }
 
 /// The D-G upper bound by descent; `blocks` must have square blocks only.
@@ -240,9 +291,18 @@ pub fn upper_bound_descent(
     // Smoothing continuation: τ from 10 % of β² down to 10⁻⁵ of it.
     for tau_rel in [1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5] {
         let tau = tau_rel * best.max(1e-300);
-        let Some((mut f, _, mut gd, mut gg)) = soft_objective(m, blocks, &d, &g, tau) else { break };
+        let Some(start) = SoftPoint::new(m, blocks, &d, &g, tau) else { break };
+        let mut f = start.f;
+        // The point whose gradient the next iteration needs, and the factor it is scaled by
+        // (formed only then: the level's last accepted step does not need it).
+        let (mut point, mut grad_scale) = (start, 1.0);
         for _ in 0..settings.max_iterations / 9 + 1 {
             iterations += 1;
+            let (mut gd, mut gg) = point.gradient(blocks);
+            if grad_scale != 1.0 {
+                gd *= faer::Scale(c64::new(grad_scale, 0.0));
+                gg *= faer::Scale(c64::new(grad_scale, 0.0));
+            }
             let grad_norm2 = gd.squared_norm_l2() + gg.squared_norm_l2();
             if grad_norm2 == 0.0 || !grad_norm2.is_finite() {
                 break;
@@ -252,21 +312,21 @@ pub fn upper_bound_descent(
             for _ in 0..40 {
                 let d_new = &d - &gd * faer::Scale(c64::new(t, 0.0));
                 let g_new = &g - &gg * faer::Scale(c64::new(t, 0.0));
-                if let Some(next) = soft_objective(m, blocks, &d_new, &g_new, tau) {
-                    if next.0 <= f - 1e-4 * t * grad_norm2 {
+                if let Some(next) = SoftPoint::new(m, blocks, &d_new, &g_new, tau) {
+                    if next.f <= f - 1e-4 * t * grad_norm2 {
                         accepted = Some((d_new, g_new, next));
                         break;
                     }
                 }
                 t *= 0.5;
             }
-            let Some((d_new, g_new, (f_new, top_new, gd_new, gg_new))) = accepted else { break };
+            let Some((d_new, g_new, next)) = accepted else { break };
+            let (f_new, top_new) = (next.f, next.top);
             // β² is invariant under (D, G) → c (D, G): keep ‖D‖ = √n (the gradient scales as 1/c).
             let c = (n as f64).sqrt() / d_new.norm_l2().max(1e-300);
             d = d_new * faer::Scale(c64::new(c, 0.0));
             g = g_new * faer::Scale(c64::new(c, 0.0));
-            gd = gd_new * faer::Scale(c64::new(1.0 / c, 0.0));
-            gg = gg_new * faer::Scale(c64::new(1.0 / c, 0.0));
+            (point, grad_scale) = (next, 1.0 / c);
             let improvement = (f - f_new) / f.abs().max(1e-300);
             f = f_new;
             if top_new < best {

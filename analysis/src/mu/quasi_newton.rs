@@ -9,7 +9,7 @@
 
 use faer::{c64, Mat, MatRef, Side};
 
-use super::descent::{soft_objective, upper_bound_descent, DescentBound, DescentSettings};
+use super::descent::{upper_bound_descent, DescentBound, DescentSettings, SoftPoint};
 use super::structure::{Block, BlockStructure};
 use super::{certify_upper_bound, MuError};
 
@@ -239,14 +239,20 @@ fn quasi_newton_from(
     let mut level = 0;
     loop {
         let tau = SMOOTHING[level] * best.value * best.value;
-        let eval = |x: &[f64], grad: &mut Vec<f64>| -> Option<f64> {
+        // f_τ at the coordinates x; the gradient is formed by the caller, and only for the
+        // trial a line search accepts (`SoftPoint`).
+        let eval = |x: &[f64]| -> Option<SoftPoint> {
             let (xd, gx) = unpack(x, blocks, n);
-            let (f, _, gd, gg) = soft_objective(mw.as_ref(), blocks, &(&eye + &xd), &(&gw + &gx), tau)?;
+            SoftPoint::new(mw.as_ref(), blocks, &(&eye + &xd), &(&gw + &gx), tau)
+        };
+        let gradient_into = |point: &SoftPoint, grad: &mut Vec<f64>| {
+            let (gd, gg) = point.gradient(blocks);
             pack_gradient(&gd, &gg, blocks, grad);
-            Some(f)
         };
         let mut x = vec![0.0; dim];
-        let Some(f_start) = eval(&x, &mut grad) else { break };
+        let Some(start_point) = eval(&x) else { break };
+        gradient_into(&start_point, &mut grad);
+        let f_start = start_point.f;
         let mut f = f_start;
         let gn = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
         if gn == 0.0 || !gn.is_finite() {
@@ -283,9 +289,10 @@ fn quasi_newton_from(
             let mut accepted = None;
             for _ in 0..MAX_HALVINGS {
                 let xn: Vec<f64> = x.iter().zip(&p).map(|(a, b)| a + step * b).collect();
-                if let Some(fnew) = eval(&xn, &mut grad_new) {
-                    if fnew <= f + 1e-4 * step * slope {
-                        accepted = Some((xn, fnew));
+                if let Some(point) = eval(&xn) {
+                    if point.f <= f + 1e-4 * step * slope {
+                        gradient_into(&point, &mut grad_new);
+                        accepted = Some((xn, point.f));
                         break;
                     }
                 }
