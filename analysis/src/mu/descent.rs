@@ -61,6 +61,7 @@ pub struct DescentBound {
 }
 
 /// β², the top eigenvector v (v* D v = 1) and w = M v; None if D is not positive definite.
+#[cfg(test)]
 fn pencil_top(
     m: MatRef<c64>,
     blocks: &BlockStructure,
@@ -74,6 +75,7 @@ fn pencil_top(
 
 /// All eigenvalues of the pencil (H, D) with their eigenvectors v_i (v_i* D v_i = 1) as columns
 /// of V, and W = M V; None if D is not positive definite.
+#[cfg(test)]
 fn pencil_all(
     m: MatRef<c64>,
     blocks: &BlockStructure,
@@ -104,6 +106,19 @@ impl PencilEigen {
             return None;
         }
         Some(Self { lams, eig, pencil })
+    }
+
+    /// The eigenvalues alone (ascending), for a line search's trial: None as [`Self::new`].
+    /// The same bits as [`Self::new`]'s for n < 128, where faer decomposes both ways by the
+    /// same tridiagonal QR sweeps (the eigenvectors' rotations merely not accumulated); from
+    /// 128 on, faer finds the eigenvectors by divide and conquer and the two agree to rounding.
+    fn values(m: MatRef<c64>, blocks: &BlockStructure, d: &Mat<c64>, g: &Mat<c64>) -> Option<Vec<f64>> {
+        let pencil = BlockPencil::new(m, blocks, d, g)?;
+        let lams = pencil.k.self_adjoint_eigenvalues(Side::Lower).ok()?;
+        if lams.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        Some(lams)
     }
 
     /// V and W = M V: v = L⁻* u and w = M v = L⁻* (P u), since M L⁻* = L⁻* P.
@@ -192,17 +207,16 @@ fn soft_objective(
 ) -> Option<(f64, f64, Mat<c64>, Mat<c64>)> {
     let point = SoftPoint::new(m, blocks, d, g, tau)?;
     let (gd, gg) = point.gradient(blocks);
-    Some((point.f, point.top, gd, gg))
+    Some((point.f, point.eig.lams[point.eig.lams.len() - 1], gd, gg))
 }
 
-/// f_τ and λ̄ at one (D, G), with what its gradient needs: the eigenvectors of the whitened
+/// f_τ at one (D, G), with what its gradient needs: the eigenvectors of the whitened
 /// pencil. A line search reads f at every trial and the gradient at the accepted one only (on
 /// the launcher's bench about a third of the quasi-Newton's trials are refused), so the
 /// eigenvectors are mapped back (`v = L⁻* u`, `w = L⁻* P u`) and the gradient assembled only
 /// when asked for: the same operations as forming them at once, so the same bits.
 pub(super) struct SoftPoint {
     pub(super) f: f64,
-    pub(super) top: f64,
     weights: Vec<f64>,
     total: f64,
     eig: PencilEigen,
@@ -211,11 +225,15 @@ pub(super) struct SoftPoint {
 impl SoftPoint {
     pub(super) fn new(m: MatRef<c64>, blocks: &BlockStructure, d: &Mat<c64>, g: &Mat<c64>, tau: f64) -> Option<Self> {
         let eig = PencilEigen::new(m, blocks, d, g)?;
-        let top = eig.lams[eig.lams.len() - 1];
-        let weights: Vec<f64> = eig.lams.iter().map(|l| ((l - top) / tau).exp()).collect();
-        let total: f64 = weights.iter().sum();
-        let f = top + tau * total.ln();
-        Some(Self { f, top, weights, total, eig })
+        let (f, _, weights, total) = soft_max(&eig.lams, tau);
+        Some(Self { f, weights, total, eig })
+    }
+
+    /// `(f, top)` alone, from the eigenvalues alone: a trial whose gradient is not needed yet.
+    fn value(m: MatRef<c64>, blocks: &BlockStructure, d: &Mat<c64>, g: &Mat<c64>, tau: f64) -> Option<(f64, f64)> {
+        let lams = PencilEigen::values(m, blocks, d, g)?;
+        let (f, top, _, _) = soft_max(&lams, tau);
+        Some((f, top))
     }
 
     /// ∂f/∂D and ∂f/∂G, block by block.
@@ -271,6 +289,14 @@ impl SoftPoint {
     }
 }
 
+/// f_τ of ascending eigenvalues, the top one, the weights exp((λ_i − λ̄)/τ) and their sum.
+fn soft_max(lams: &[f64], tau: f64) -> (f64, f64, Vec<f64>, f64) {
+    let top = lams[lams.len() - 1];
+    let weights: Vec<f64> = lams.iter().map(|l| ((l - top) / tau).exp()).collect();
+    let total: f64 = weights.iter().sum();
+    (top + tau * total.ln(), top, weights, total)
+}
+
 /// The D-G upper bound by descent; `blocks` must have square blocks only.
 pub fn upper_bound_descent(
     m: MatRef<c64>,
@@ -284,7 +310,8 @@ pub fn upper_bound_descent(
     // Start: Osborne's balancing, D = diag(d_i² I), whichever orientation certifies lower.
     let (mut d, _) = osborne_dg_scaling(m, blocks, 50);
     let mut g = Mat::<c64>::zeros(n, n);
-    let (top0, _, _) = pencil_top(m, blocks, &d, &g)
+    let top0 = PencilEigen::values(m, blocks, &d, &g)
+        .map(|lams| lams[lams.len() - 1])
         .ok_or_else(|| MuError::Linalg { what: "descent start", detail: "D not positive definite".into() })?;
     let (mut best, mut best_d, mut best_g) = (top0, d.clone(), g.clone());
     let mut iterations = 0;
@@ -293,12 +320,22 @@ pub fn upper_bound_descent(
         let tau = tau_rel * best.max(1e-300);
         let Some(start) = SoftPoint::new(m, blocks, &d, &g, tau) else { break };
         let mut f = start.f;
-        // The point whose gradient the next iteration needs, and the factor it is scaled by
-        // (formed only then: the level's last accepted step does not need it).
-        let (mut point, mut grad_scale) = (start, 1.0);
+        // Where the next iteration's gradient is taken: the level's start, evaluated, or the
+        // accepted trial's scalings before their rescaling by c, with the factor 1/c the
+        // gradient takes. A trial is evaluated for f alone, and the accepted one decomposed
+        // again only if the level goes on (at one step a level, the start's case, it does not).
+        let mut point = Some(start);
+        let mut accepted_at: Option<(Mat<c64>, Mat<c64>)> = None;
+        let mut grad_scale = 1.0;
         for _ in 0..settings.max_iterations / 9 + 1 {
             iterations += 1;
-            let (mut gd, mut gg) = point.gradient(blocks);
+            let here = match (point.take(), accepted_at.take()) {
+                (Some(p), _) => Some(p),
+                (None, Some((d_acc, g_acc))) => SoftPoint::new(m, blocks, &d_acc, &g_acc, tau),
+                (None, None) => None,
+            };
+            let Some(here) = here else { break };
+            let (mut gd, mut gg) = here.gradient(blocks);
             if grad_scale != 1.0 {
                 gd *= faer::Scale(c64::new(grad_scale, 0.0));
                 gg *= faer::Scale(c64::new(grad_scale, 0.0));
@@ -312,21 +349,20 @@ pub fn upper_bound_descent(
             for _ in 0..40 {
                 let d_new = &d - &gd * faer::Scale(c64::new(t, 0.0));
                 let g_new = &g - &gg * faer::Scale(c64::new(t, 0.0));
-                if let Some(next) = SoftPoint::new(m, blocks, &d_new, &g_new, tau) {
-                    if next.f <= f - 1e-4 * t * grad_norm2 {
-                        accepted = Some((d_new, g_new, next));
+                if let Some((f_trial, top_trial)) = SoftPoint::value(m, blocks, &d_new, &g_new, tau) {
+                    if f_trial <= f - 1e-4 * t * grad_norm2 {
+                        accepted = Some((d_new, g_new, f_trial, top_trial));
                         break;
                     }
                 }
                 t *= 0.5;
             }
-            let Some((d_new, g_new, next)) = accepted else { break };
-            let (f_new, top_new) = (next.f, next.top);
+            let Some((d_new, g_new, f_new, top_new)) = accepted else { break };
             // β² is invariant under (D, G) → c (D, G): keep ‖D‖ = √n (the gradient scales as 1/c).
             let c = (n as f64).sqrt() / d_new.norm_l2().max(1e-300);
-            d = d_new * faer::Scale(c64::new(c, 0.0));
-            g = g_new * faer::Scale(c64::new(c, 0.0));
-            (point, grad_scale) = (next, 1.0 / c);
+            d = &d_new * faer::Scale(c64::new(c, 0.0));
+            g = &g_new * faer::Scale(c64::new(c, 0.0));
+            (accepted_at, grad_scale) = (Some((d_new, g_new)), 1.0 / c);
             let improvement = (f - f_new) / f.abs().max(1e-300);
             f = f_new;
             if top_new < best {
