@@ -429,6 +429,36 @@ mod tests {
         }
     }
 
+    /// A line search's trials are judged on the eigenvalues alone (`PencilEigen::values`), its
+    /// gradients taken from the full decomposition (`PencilEigen::new`): below 128 rows the two
+    /// must give the same bits, or a bound would depend on which trials were refused. Checked on
+    /// random pencils of the launcher's structure (61 rows) and of a small one, with G ≠ 0; a
+    /// faer upgrade that changes this fails here.
+    #[test]
+    fn eigenvalues_alone_are_the_same_bits_as_with_the_eigenvectors() {
+        let mut rng = crate::test_models::XorShift(41);
+        let mut rnd = || rng.centred();
+        for mussv in [&[[-10, 0], [-33, 0], [-6, 0], [-12, 0]][..], &[[-3, 0], [2, 0], [-2, 0]][..]] {
+            let bs = BlockStructure::from_mussv(mussv).unwrap();
+            let n = bs.delta_rows();
+            for _ in 0..5 {
+                let m = Mat::from_fn(n, n, |_, _| c64::new(rnd(), rnd()));
+                let d = Mat::from_fn(
+                    n,
+                    n,
+                    |i, j| if i == j { c64::new(1.0 + rnd().abs(), 0.0) } else { c64::new(0.0, 0.0) },
+                );
+                let g = Mat::from_fn(n, n, |i, j| if i == j { c64::new(0.3 * rnd(), 0.0) } else { c64::new(0.0, 0.0) });
+                let full = PencilEigen::new(m.as_ref(), &bs, &d, &g).unwrap();
+                let alone = PencilEigen::values(m.as_ref(), &bs, &d, &g).unwrap();
+                assert_eq!(full.lams.len(), alone.len());
+                for (a, b) in full.lams.iter().zip(&alone) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "n = {n}: {a:e} with the eigenvectors, {b:e} alone");
+                }
+            }
+        }
+    }
+
     /// The block-by-block pencil against the general one the certificate uses
     /// (`upper::whitened_pencil`: H formed, then two triangular solves): the same K to round-off,
     /// and its eigenvectors mapped back are the pencil's own, H v = λ D v with W = M V.
