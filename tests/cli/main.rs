@@ -1060,6 +1060,13 @@ fn mu_bad_uncertainty_is_bad_input_and_writes_nothing() {
         assert!(stderr(&o).contains("--rank-tol") && stderr(&o).contains("hint:"), "{}", stderr(&o));
         assert!(!out.exists());
     }
+    // a flight time or roll rate that is not a number: refused by its flag, before any model
+    for (flag, value) in [("--p0", "nan"), ("--t", "55,inf")] {
+        let o = synth(&["mu", "--gains", table.to_str().unwrap(), flag, value, "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag) && stderr(&o).contains("hint:"), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
 }
 
 // ---- synth validate ----------------------------------------------------------

@@ -345,6 +345,14 @@ fn margins_file(gains: &Path, kind: Kind, table: &[ModelMargin]) -> serde_json::
 }
 
 pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
+    // Refused here, by the flag's name: further on a NaN P0 or T surfaces as an uncertain
+    // parameter's empty range, a numerical failure (exit 1) that names neither the flag nor
+    // the input.
+    for (flag, values) in [("--t", &args.t_s), ("--p0", &args.p0_deg_s)] {
+        if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+            return Err(usage(format!("{flag} {x}: every value must be a finite number"), "e.g. --t 15,55,95 --p0 20"));
+        }
+    }
     let unc = parse_uncertainty(&args.uncertain)?;
     if !(args.rank_tol.is_finite() && (0.0..1.0).contains(&args.rank_tol)) {
         return Err(usage(
