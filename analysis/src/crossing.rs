@@ -38,6 +38,10 @@ pub enum CrossingError {
     Evaluation { delta: Vec<f64>, message: String },
     #[error("invalid setting `{name}`: {reason}")]
     InvalidSetting { name: &'static str, reason: String },
+    #[error(
+        "the system has {outputs} outputs and {inputs} inputs, Δ's structure needs {delta_cols} and {delta_rows} (Σ columns and Σ rows of its blocks)"
+    )]
+    DimensionMismatch { outputs: usize, inputs: usize, delta_rows: usize, delta_cols: usize },
 }
 
 /// Settings of [`smallest_destabilising`]; checked up front.
@@ -298,6 +302,11 @@ pub fn lower_bound_of_system(
 ) -> Result<Option<(crate::robust_margin::KnownLower, CrossingSearch)>, CrossingError> {
     use crate::mu::Block;
     use faer::c64;
+    let (outputs, inputs) = (sys.outputs.len(), sys.inputs.len());
+    let (delta_rows, delta_cols) = (blocks.delta_rows(), blocks.delta_cols());
+    if outputs != delta_cols || inputs != delta_rows {
+        return Err(CrossingError::DimensionMismatch { outputs, inputs, delta_rows, delta_cols });
+    }
     let sizes: Option<Vec<usize>> = blocks
         .blocks()
         .iter()

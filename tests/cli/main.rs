@@ -1033,6 +1033,17 @@ fn mu_margin_of_an_oscillator_is_exact() {
     assert!(lo <= 2.0 * (1.0 + 1e-6) && hi >= 2.0 * (1.0 - 1e-6) && hi - lo < 0.05, "[{lo}, {hi}]");
     assert!((v["critical_frequency"].as_f64().unwrap() - 2.0).abs() < 0.05, "{v}");
     assert!(!v["mu_curve"].as_array().unwrap().is_empty());
+    // Δ of two rows on a one-input, one-output system: refused by the key, not a panic
+    let wrong = dir.join("wrong.json");
+    let mut bad = lft.clone();
+    bad["blocks"] = serde_json::json!([[-2, 0]]);
+    std::fs::write(&wrong, bad.to_string()).unwrap();
+    let o = synth(&["mu-margin", "--lft", wrong.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("`blocks`") && stderr(&o).contains("hint:"), "{}", stderr(&o));
+    let o = synth(&["mu-margin", "--lft", input.to_str().unwrap(), "--points", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--points 1"), "{}", stderr(&o));
 }
 
 #[test]
@@ -1060,8 +1071,9 @@ fn mu_bad_uncertainty_is_bad_input_and_writes_nothing() {
         assert!(stderr(&o).contains("--rank-tol") && stderr(&o).contains("hint:"), "{}", stderr(&o));
         assert!(!out.exists());
     }
-    // a flight time or roll rate that is not a number: refused by its flag, before any model
-    for (flag, value) in [("--p0", "nan"), ("--t", "55,inf")] {
+    // a flight time or roll rate that is not a number or out of the data, or too short a
+    // grid: refused by its flag, before any model
+    for (flag, value) in [("--p0", "nan"), ("--t", "55,inf"), ("--t", "500"), ("--points", "0")] {
         let o = synth(&["mu", "--gains", table.to_str().unwrap(), flag, value, "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));
         assert!(stderr(&o).contains(flag) && stderr(&o).contains("hint:"), "{}", stderr(&o));

@@ -91,6 +91,10 @@ pub enum MarginError {
     },
     #[error("{0}")]
     Numerical(String),
+    #[error(
+        "the system has {outputs} outputs and {inputs} inputs, Δ's structure needs {delta_cols} and {delta_rows} (Σ columns and Σ rows of its blocks)"
+    )]
+    DimensionMismatch { outputs: usize, inputs: usize, delta_rows: usize, delta_cols: usize },
 }
 
 /// One frequency of the µ curve.
@@ -162,7 +166,7 @@ fn frequency_grid(sys: &StateSpace, points: usize) -> Result<Vec<f64>, MarginErr
 /// The margin's frequencies: [`frequency_grid`] with at least two log points, and the known
 /// destabilising perturbation's frequency, once.
 fn margin_grid(sys: &StateSpace, points: usize, known: Option<&KnownLower>) -> Result<Vec<f64>, MarginError> {
-    let mut grid = frequency_grid(sys, points.max(2))?;
+    let mut grid = frequency_grid(sys, points)?;
     if let Some(k) = known {
         grid.push(k.omega_rad_s);
         grid.sort_by(f64::total_cmp);
@@ -215,6 +219,17 @@ fn margin(
     known: Option<KnownLower>,
 ) -> Result<RobustMargin, MarginError> {
     settings.validate().map_err(|source| MarginError::Mu { omega_rad_s: f64::NAN, source })?;
+    let (outputs, inputs) = (sys.outputs.len(), sys.inputs.len());
+    let (delta_rows, delta_cols) = (blocks.delta_rows(), blocks.delta_cols());
+    if outputs != delta_cols || inputs != delta_rows {
+        return Err(MarginError::DimensionMismatch { outputs, inputs, delta_rows, delta_cols });
+    }
+    if grid_points < 2 {
+        return Err(MarginError::Mu {
+            omega_rad_s: f64::NAN,
+            source: MuError::InvalidSetting { name: "grid_points", reason: format!("{grid_points}: at least 2") },
+        });
+    }
     let poles = sys.poles().map_err(|e| MarginError::Numerical(e.to_string()))?;
     if let Some(p) = poles.iter().find(|p| p.re >= 0.0) {
         return Err(MarginError::NominallyUnstable { re: p.re, im: p.im });
@@ -381,6 +396,29 @@ mod tests {
             compared += 1;
         }
         assert!(compared >= 2, "only {compared} models had a crossing in the box");
+    }
+
+    /// A Δ whose size does not match the system's outputs and inputs, and a grid of fewer than
+    /// two points, are refused by the margin and by the crossing search with what was given
+    /// (they used to panic deep in a product, or take two points where one was asked for).
+    #[test]
+    fn mismatched_structure_and_short_grid_are_refused() {
+        let (_, sys, blocks, _) = oscillator();
+        let wrong = BlockStructure::from_mussv(&[[-1, 0], [-3, 0]]).unwrap();
+        let e = robust_stability_margin(&sys, &wrong, &MuSettings::default(), 20).unwrap_err();
+        assert!(
+            matches!(e, MarginError::DimensionMismatch { delta_rows: 4, delta_cols: 4, .. }),
+            "{e}: the oscillator has {} outputs and {} inputs",
+            sys.outputs.len(),
+            sys.inputs.len()
+        );
+        let e = crate::crossing::lower_bound_of_system(&sys, &wrong, &crate::crossing::CrossingSettings::default())
+            .unwrap_err();
+        assert!(matches!(e, crate::crossing::CrossingError::DimensionMismatch { delta_rows: 4, .. }), "{e}");
+        for points in [0, 1] {
+            let e = robust_stability_margin(&sys, &blocks, &MuSettings::default(), points).unwrap_err();
+            assert!(e.to_string().contains("grid_points"), "{points} points: {e}");
+        }
     }
 
     /// ẋ = A(δ) x for the damped oscillator ẍ + 2ζω ẋ + ω²(1 + a δ) x = 0 with a stiffness

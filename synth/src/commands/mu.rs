@@ -162,9 +162,33 @@ pub fn run_mu_margin(_cli: &Cli, args: &MuMarginArgs) -> Result<()> {
     let sys = StateSpace::unnamed(a, b, c, d)
         .map_err(|e| usage(format!("{}: {e}", f.display()), "a is n×n, b n×m, c p×n, d p×m"))?;
     let blocks = structure(&input.blocks, f)?;
+    let (outputs, inputs) = (sys.outputs.len(), sys.inputs.len());
+    if outputs != blocks.delta_cols() || inputs != blocks.delta_rows() {
+        return Err(usage(
+            format!(
+                "{}: key `blocks`: Δ is {}×{}, so the system must have {} outputs and {} inputs; it has {outputs} and {inputs}",
+                f.display(),
+                blocks.delta_rows(),
+                blocks.delta_cols(),
+                blocks.delta_cols(),
+                blocks.delta_rows()
+            ),
+            "M(s) = C (sI − A)⁻¹ B + D closes the loop with Δ: c and d have a row per column of Δ, b and d a column per row",
+        ));
+    }
+    check_points(args.points)?;
     let mut margin = margin_of(&sys, &blocks, args.points).with_context(|| format!("{}", f.display()))?;
     let bb = refine_by_boxes(&sys, &blocks, &mut margin, args.boxes).with_context(|| format!("{}", f.display()))?;
     emit(&serde_json::to_string_pretty(&margin_json(&margin, bb.as_ref()))?, args.out.as_deref())
+}
+
+/// `--points`: the frequency grid needs two points at least (the margin would otherwise take
+/// two where fewer were asked for).
+fn check_points(points: usize) -> Result<()> {
+    if points < 2 {
+        return Err(usage(format!("--points {points}: the frequency grid needs at least 2"), "e.g. --points 30"));
+    }
+    Ok(())
 }
 
 /// k_max of an LFT. With a purely real Δ (every launcher model), µ's lower bound comes from the
@@ -353,6 +377,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
             return Err(usage(format!("{flag} {x}: every value must be a finite number"), "e.g. --t 15,55,95 --p0 20"));
         }
     }
+    check_points(args.points)?;
     let unc = parse_uncertainty(&args.uncertain)?;
     if !(args.rank_tol.is_finite() && (0.0..1.0).contains(&args.rank_tol)) {
         return Err(usage(
@@ -362,6 +387,13 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
     }
     let gains = GainSchedule::from_file(&args.gains)?;
     let (vehicle, trajectory) = vehicle_and_trajectory(cli)?;
+    let (t_min, t_max) = vehicle.time_range_s();
+    if let Some(t) = args.t_s.iter().find(|t| !(t_min..=t_max).contains(*t)) {
+        return Err(usage(
+            format!("--t {t}: outside the vehicle data [{t_min}, {t_max}] s"),
+            "give flight times within the vehicle data",
+        ));
+    }
     let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
     let mut stage = Staging::new(&args.out)?;
     let mut table = Vec::new();
