@@ -1073,12 +1073,20 @@ fn mu_bad_uncertainty_is_bad_input_and_writes_nothing() {
     }
     // a flight time or roll rate that is not a number or out of the data, or too short a
     // grid: refused by its flag, before any model
-    for (flag, value) in [("--p0", "nan"), ("--t", "55,inf"), ("--t", "500"), ("--points", "0")] {
+    for (flag, value) in
+        [("--p0", "nan"), ("--t", "55,inf"), ("--t", "500"), ("--points", "0"), ("--brute", "1"), ("--brute", "100000")]
+    {
         let o = synth(&["mu", "--gains", table.to_str().unwrap(), flag, value, "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));
         assert!(stderr(&o).contains(flag) && stderr(&o).contains("hint:"), "{}", stderr(&o));
         assert!(!out.exists());
     }
+    // a sweep of the five flexible parameters cannot run: refused, not skipped
+    let o =
+        synth(&["mu", "--gains", table.to_str().unwrap(), "--flex", "--brute", "11", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("at most 3 parameters, these models have 5"), "{}", stderr(&o));
+    assert!(!out.exists());
 }
 
 // ---- synth validate ----------------------------------------------------------

@@ -182,6 +182,45 @@ pub fn run_mu_margin(_cli: &Cli, args: &MuMarginArgs) -> Result<()> {
     emit(&serde_json::to_string_pretty(&margin_json(&margin, bb.as_ref()))?, args.out.as_deref())
 }
 
+/// Most points of a `--brute` sweep (each an eigenvalue computation of the closed loop; 10⁸ of
+/// them take minutes to hours): beyond it a typo, not a study.
+const MAX_BRUTE_POINTS: f64 = 1e8;
+
+/// `--brute N`: refused, rather than skipped, where the sweep cannot run as asked (more than
+/// three uncertain parameters in these models, fewer than two points an axis, or a grid
+/// beyond [`MAX_BRUTE_POINTS`]).
+fn check_brute(brute: usize, unc: &Uncertainty, kind: Kind) -> Result<()> {
+    if brute == 0 {
+        return Ok(());
+    }
+    let bending = kind == Kind::Flexible;
+    let count = [unc.p0_deg_s.is_some(), unc.t_s.is_some(), unc.cna.is_some()]
+        .into_iter()
+        .chain([bending && unc.omega.is_some(), bending && unc.zeta.is_some()])
+        .filter(|&on| on)
+        .count();
+    if count > 3 {
+        return Err(usage(
+            format!("--brute {brute}: the sweep covers at most 3 parameters, these models have {count}"),
+            "leave some out with --uncertain, e.g. --uncertain p0=10,t=5,cna=0.2",
+        ));
+    }
+    if brute < 2 {
+        return Err(usage(
+            format!("--brute {brute}: a sweep needs at least 2 points per parameter"),
+            "e.g. --brute 41",
+        ));
+    }
+    let points = (brute as f64).powi(count as i32);
+    if points > MAX_BRUTE_POINTS {
+        return Err(usage(
+            format!("--brute {brute}: {points:.3e} points over {count} parameters, more than {MAX_BRUTE_POINTS:.0e}"),
+            "e.g. --brute 61 (61³ = 226,981 points)",
+        ));
+    }
+    Ok(())
+}
+
 /// `--points`: the frequency grid needs two points at least (the margin would otherwise take
 /// two where fewer were asked for).
 fn check_points(points: usize) -> Result<()> {
@@ -395,6 +434,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
         ));
     }
     let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
+    check_brute(args.brute, &unc, kind)?;
     let mut stage = Staging::new(&args.out)?;
     let mut table = Vec::new();
     let mut curves = Vec::new();
@@ -407,7 +447,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
             let sys = lft.stability_system()?;
             let blocks = BlockStructure::from_mussv(&lft.mussv_blocks())?;
             let names: Vec<String> = rm.model.parameters.iter().map(|p| p.name.clone()).collect();
-            let (k_max_brute, k_max_brute_lft) = if args.brute > 1 && names.len() <= 3 {
+            let (k_max_brute, k_max_brute_lft) = if args.brute > 0 {
                 let k = |r: Option<(f64, Vec<f64>)>| Some(r.map_or(f64::INFINITY, |(k, _)| k));
                 (k(rm.brute_force_k_max(3.0, args.brute)), k(brute_force_k_max_lft(&lft, 3.0, args.brute)))
             } else {
