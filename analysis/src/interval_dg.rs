@@ -492,7 +492,6 @@ pub fn osborne_scalings(m: MatRef<c64>, blocks: &crate::mu::BlockStructure) -> D
 mod tests {
     use super::*;
 
-    /// The quasi-Newton bound's scalings at M(jω) after `steps` L-BFGS steps.
     /// The certificate tests' grid: ω = 0 and 25 log-spaced points from 0.01 to 100 rad/s.
     fn test_grid() -> Vec<f64> {
         let mut grid = vec![0.0];
@@ -509,6 +508,7 @@ mod tests {
         Ok(osborne_scalings(ev.eval_checked(w).unwrap().as_ref(), blocks))
     }
 
+    /// The quasi-Newton bound's scalings at M(jω) after `steps` L-BFGS steps.
     fn descent_at(ev: &FrequencyEvaluator, blocks: &crate::mu::BlockStructure, w: f64, steps: usize) -> DgScalings {
         let m = ev.eval_checked(w).unwrap();
         let settings = crate::mu::descent::DescentSettings { max_iterations: steps, ..Default::default() };

@@ -7,7 +7,7 @@
 use super::joint::JointKind;
 use super::kinematics::outward_pass;
 use super::model::{MultibodyModel, Workspace};
-use super::small_spd::{small_spd_inverse, spd_inverse6};
+use super::small_spd::{small_spd_inverse, spd_inverse2, spd_inverse6};
 use super::spatial::{cross_force, Force};
 use super::MultibodyError;
 use nalgebra::{Matrix2, Matrix6, SMatrix, Vector2, Vector6};
@@ -128,22 +128,12 @@ fn inward_and_outward(
         }
         if nd == 2 {
             // The 2-dof case (the universal joints of the segment chain and the nozzle's
-            // gimbal) in fixed 6 × 2 and 2 × 2 arithmetic; D⁻¹ in closed form from its
-            // pivots, checked as [`super::small_spd`] checks them.
+            // gimbal) in fixed 6 × 2 and 2 × 2 arithmetic, D⁻¹ in closed form.
             let s2: SMatrix<f64, 6, 2> = ws.s[i].fixed_view::<6, 2>(0, 0).into_owned();
             let big_u: SMatrix<f64, 6, 2> = ia * s2;
             let d = s2.transpose() * big_u + Matrix2::new(body.joint.armature(0), 0.0, 0.0, body.joint.armature(1));
-            let scale = d[(0, 0)].abs().max(d[(1, 1)].abs());
-            let singular = |pivot: f64| MultibodyError::SingularArticulated { body: body.name.clone(), pivot };
-            if d[(0, 0)].is_nan() || d[(0, 0)] <= 1e-14 * scale {
-                return Err(singular(d[(0, 0)]));
-            }
-            let s1 = d[(1, 1)] - d[(1, 0)] * d[(1, 0)] / d[(0, 0)];
-            if s1.is_nan() || s1 <= 1e-14 * scale {
-                return Err(singular(s1));
-            }
-            let det = d[(0, 0)] * s1;
-            let d_inv = Matrix2::new(d[(1, 1)], -d[(1, 0)], -d[(0, 1)], d[(0, 0)]) / det;
+            let d_inv = spd_inverse2(&d)
+                .map_err(|pivot| MultibodyError::SingularArticulated { body: body.name.clone(), pivot })?;
             let u = Vector2::new(ws.tau_tot[vr.start], ws.tau_tot[vr.start + 1]) - s2.transpose() * pa;
             if let Some(p) = body.parent {
                 let w = big_u * d_inv;

@@ -1,6 +1,7 @@
 //! Small symmetric positive-definite systems of the articulated-body algorithm: the joint
 //! inertia `D = Sᵀ IA S` (nᵢ × nᵢ, nᵢ ≤ 6) and the free joint's `IA` itself.
 //!
+//! * [`spd_inverse2`]: the universal joints' 2 × 2 in closed form.
 //! * [`spd_inverse6`]: the 6 × 6 inverse in 3 × 3 blocks, each inverted in closed form by its
 //!   cofactors. The simulator's launcher meets two 6 × 6 systems per derivative (the free
 //!   joint's IA and the modal joint's D); an LDLᵀ factorisation of them is a chain of six
@@ -15,7 +16,7 @@
 //! (Golub and Van Loan, *Matrix Computations*, 4th ed., Theorem 4.2.1 and §4.1.1), refused when
 //! it is NaN or at most 1e-14 of the largest diagonal entry.
 
-use nalgebra::{Matrix3, Matrix6, Vector6};
+use nalgebra::{Matrix2, Matrix3, Matrix6, Vector6};
 
 /// Relative size under which a pivot counts as zero (of the largest diagonal entry).
 const PIVOT_TOLERANCE: f64 = 1e-14;
@@ -40,6 +41,23 @@ pub(crate) fn spd_inverse6(m: &Matrix6<f64>) -> Result<Matrix6<f64>, f64> {
     out.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-f_s.transpose()));
     out.fixed_view_mut::<3, 3>(3, 3).copy_from(&s_inv);
     Ok(out)
+}
+
+/// The inverse of a symmetric 2 × 2 matrix in closed form from its LDLᵀ pivots `d₁₁` and
+/// `d₂₂ − d₂₁² / d₁₁`, or the first of them that is NaN or at most the tolerance (of the larger
+/// diagonal entry): the universal joints' D.
+pub(crate) fn spd_inverse2(d: &Matrix2<f64>) -> Result<Matrix2<f64>, f64> {
+    let tol = PIVOT_TOLERANCE * d[(0, 0)].abs().max(d[(1, 1)].abs());
+    let refused = |x: f64| x.is_nan() || x <= tol;
+    if refused(d[(0, 0)]) {
+        return Err(d[(0, 0)]);
+    }
+    let s1 = d[(1, 1)] - d[(1, 0)] * d[(1, 0)] / d[(0, 0)];
+    if refused(s1) {
+        return Err(s1);
+    }
+    let det = d[(0, 0)] * s1;
+    Ok(Matrix2::new(d[(1, 1)], -d[(1, 0)], -d[(0, 1)], d[(0, 0)]) / det)
 }
 
 /// The 3 × 3 block of `m` from `(r, c)`, entry by entry: a view's `into_owned` goes through
@@ -252,5 +270,30 @@ mod tests {
         nan[(4, 4)] = f64::NAN;
         assert!(spd_inverse6(&nan).unwrap_err().is_nan());
         assert!(spd_inverse6(&Matrix6::zeros()).is_err());
+    }
+
+    /// The 2 × 2 closed form against LDLᵀ: the same inverse, and the same pivot refused.
+    #[test]
+    fn multibody_spd_inverse2_matches_ldl_and_refuses_its_pivots() {
+        let mut rng = Rng::new(13);
+        for _ in 0..200 {
+            let m6 = random_spd(&mut rng, 0.1);
+            let m = Matrix2::new(m6[(0, 0)], m6[(0, 1)], m6[(1, 0)], m6[(1, 1)]);
+            let inv = spd_inverse2(&m).unwrap();
+            let by_ldl = small_spd_inverse(&m6, 2).unwrap();
+            for (r, c) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                assert!((inv[(r, c)] - by_ldl[(r, c)]).abs() <= 1e-9 * by_ldl.abs().max(), "{m}");
+            }
+            for j in 0..2 {
+                let f = small_ldl(&m6, 2).unwrap();
+                let mut bad = m6;
+                bad[(j, j)] -= 2.0 / f[(j, j)];
+                let want = small_ldl(&bad, 2).unwrap_err();
+                let got = spd_inverse2(&Matrix2::new(bad[(0, 0)], bad[(0, 1)], bad[(1, 0)], bad[(1, 1)])).unwrap_err();
+                assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "pivot {j}: {got} against {want}");
+            }
+        }
+        assert!(spd_inverse2(&Matrix2::new(1.0, 0.0, 0.0, f64::NAN)).unwrap_err().is_nan());
+        assert!(spd_inverse2(&Matrix2::zeros()).is_err());
     }
 }
