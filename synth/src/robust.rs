@@ -71,6 +71,30 @@ impl Default for Uncertainty {
     }
 }
 
+impl Uncertainty {
+    /// The parameters a model of `kind` carries, in their order, with their sizes: p0 and t as
+    /// (−d, d), the relative ranges as given; omega and zeta only on flexible models.
+    fn parameters(&self, kind: Kind) -> Vec<(Acts, (f64, f64))> {
+        let symmetric = |d: Option<f64>| d.map(|d| (-d, d));
+        let bending = kind == Kind::Flexible;
+        [
+            (Acts::P0, symmetric(self.p0_deg_s)),
+            (Acts::T, symmetric(self.t_s)),
+            (Acts::Cna, self.cna),
+            (Acts::Omega, self.omega.filter(|_| bending)),
+            (Acts::Zeta, self.zeta.filter(|_| bending)),
+        ]
+        .into_iter()
+        .filter_map(|(a, size)| size.map(|s| (a, s)))
+        .collect()
+    }
+
+    /// How many uncertain parameters [`RobustModel::build`] gives a model of `kind`.
+    pub fn parameter_count(&self, kind: Kind) -> usize {
+        self.parameters(kind).len()
+    }
+}
+
 /// What a parameter acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Acts {
@@ -178,25 +202,15 @@ impl RobustModel {
     ) -> Result<Self, RobustError> {
         let mut parameters = Vec::new();
         let mut acts = Vec::new();
-        if let Some(d) = unc.p0_deg_s {
-            parameters.push(UncertainParameter::new("p0", p0_deg_s, p0_deg_s - d, p0_deg_s + d)?);
-            acts.push(Acts::P0);
-        }
-        if let Some(d) = unc.t_s {
-            parameters.push(UncertainParameter::new("t", t_s, t_s - d, t_s + d)?);
-            acts.push(Acts::T);
-        }
-        let mut relative = |name: &str, range: Option<(f64, f64)>, a: Acts| -> Result<(), UncertainError> {
-            if let Some((lo, hi)) = range {
-                parameters.push(UncertainParameter::relative(name, 1.0, lo, hi)?);
-                acts.push(a);
-            }
-            Ok(())
-        };
-        relative("cna", unc.cna, Acts::Cna)?;
-        if kind == Kind::Flexible {
-            relative("omega", unc.omega, Acts::Omega)?;
-            relative("zeta", unc.zeta, Acts::Zeta)?;
+        for (a, size) in unc.parameters(kind) {
+            parameters.push(match a {
+                Acts::P0 => UncertainParameter::new("p0", p0_deg_s, p0_deg_s - size.1, p0_deg_s + size.1)?,
+                Acts::T => UncertainParameter::new("t", t_s, t_s - size.1, t_s + size.1)?,
+                Acts::Cna => UncertainParameter::relative("cna", 1.0, size.0, size.1)?,
+                Acts::Omega => UncertainParameter::relative("omega", 1.0, size.0, size.1)?,
+                Acts::Zeta => UncertainParameter::relative("zeta", 1.0, size.0, size.1)?,
+            });
+            acts.push(a);
         }
         let nominal = Nominal { t_s, p0_deg_s, kind, acts };
         let zero = vec![0.0; parameters.len()];

@@ -193,12 +193,7 @@ fn check_brute(brute: usize, unc: &Uncertainty, kind: Kind) -> Result<()> {
     if brute == 0 {
         return Ok(());
     }
-    let bending = kind == Kind::Flexible;
-    let count = [unc.p0_deg_s.is_some(), unc.t_s.is_some(), unc.cna.is_some()]
-        .into_iter()
-        .chain([bending && unc.omega.is_some(), bending && unc.zeta.is_some()])
-        .filter(|&on| on)
-        .count();
+    let count = unc.parameter_count(kind);
     if count > 3 {
         return Err(usage(
             format!("--brute {brute}: the sweep covers at most 3 parameters, these models have {count}"),
