@@ -304,7 +304,7 @@ pub fn lower_bound_of_system(
     use faer::c64;
     let (outputs, inputs) = (sys.outputs.len(), sys.inputs.len());
     let (delta_rows, delta_cols) = (blocks.delta_rows(), blocks.delta_cols());
-    if outputs != delta_cols || inputs != delta_rows {
+    if !blocks.fits(outputs, inputs) {
         return Err(CrossingError::DimensionMismatch { outputs, inputs, delta_rows, delta_cols });
     }
     let sizes: Option<Vec<usize>> = blocks

@@ -145,7 +145,7 @@ pub struct MuBounds {
 pub fn mu_bounds(m: MatRef<c64>, blocks: &BlockStructure, settings: &MuSettings) -> Result<MuBounds, MuError> {
     settings.validate()?;
     let (want_rows, want_cols) = (blocks.delta_cols(), blocks.delta_rows());
-    if m.nrows() != want_rows || m.ncols() != want_cols {
+    if !blocks.fits(m.nrows(), m.ncols()) {
         return Err(MuError::DimensionMismatch { rows: m.nrows(), cols: m.ncols(), want_rows, want_cols });
     }
     for j in 0..m.ncols() {

@@ -95,6 +95,11 @@ impl BlockStructure {
     pub fn delta_cols(&self) -> usize {
         self.blocks.iter().map(Block::cols).sum()
     }
+    /// Whether an M of `rows` × `cols` (a system of `rows` outputs and `cols` inputs) closes the
+    /// loop with this Δ: a row of M per column of Δ, a column per row.
+    pub fn fits(&self, rows: usize, cols: usize) -> bool {
+        rows == self.delta_cols() && cols == self.delta_rows()
+    }
     /// Offsets `(w_offset, z_offset)` of each block: its first row in Δ and
     /// its first column in Δ.
     pub fn offsets(&self) -> Vec<(usize, usize)> {

@@ -221,7 +221,7 @@ fn margin(
     settings.validate().map_err(|source| MarginError::Mu { omega_rad_s: f64::NAN, source })?;
     let (outputs, inputs) = (sys.outputs.len(), sys.inputs.len());
     let (delta_rows, delta_cols) = (blocks.delta_rows(), blocks.delta_cols());
-    if outputs != delta_cols || inputs != delta_rows {
+    if !blocks.fits(outputs, inputs) {
         return Err(MarginError::DimensionMismatch { outputs, inputs, delta_rows, delta_cols });
     }
     if grid_points < 2 {

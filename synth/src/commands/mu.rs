@@ -163,7 +163,7 @@ pub fn run_mu_margin(_cli: &Cli, args: &MuMarginArgs) -> Result<()> {
         .map_err(|e| usage(format!("{}: {e}", f.display()), "a is n×n, b n×m, c p×n, d p×m"))?;
     let blocks = structure(&input.blocks, f)?;
     let (outputs, inputs) = (sys.outputs.len(), sys.inputs.len());
-    if outputs != blocks.delta_cols() || inputs != blocks.delta_rows() {
+    if !blocks.fits(outputs, inputs) {
         return Err(usage(
             format!(
                 "{}: key `blocks`: Δ is {}×{}, so the system must have {} outputs and {} inputs; it has {outputs} and {inputs}",
