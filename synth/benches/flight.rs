@@ -28,8 +28,8 @@ fn benches(c: &mut Criterion) {
         ("rigid_100s", 1, chain, 100.0, 1e-3),
         ("rigid_100s_2ms", 1, chain, 100.0, 2e-3),
         ("flex20_10s", 20, chain, 11.0, 1e-3),
-        ("modal_100s", 10, modal, 100.0, 1e-3),
-        ("modal_100s_2ms", 10, modal, 100.0, 2e-3),
+        ("modal_100s", 1, modal, 100.0, 1e-3),
+        ("modal_100s_2ms", 1, modal, 100.0, 2e-3),
     ] {
         let settings = RunSettings {
             t_end_s,

@@ -378,8 +378,8 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub rigid: bool,
     /// Flexible launcher as a modal body: three bending modes per plane of the data file's beam,
-    /// interpolated in flight time, the nozzle on a node at the pivot; `--segments` is then the
-    /// number of intervals of the aerodynamic load quadrature (docs/simulator.md).
+    /// interpolated in flight time, the nozzle on a node at the pivot, the aerodynamic load
+    /// quadrature exact on the vehicle's tables (docs/simulator.md).
     #[arg(long, conflicts_with = "rigid")]
     pub modal: bool,
     /// Autopilot in the loop.
@@ -407,9 +407,9 @@ pub struct ValidateArgs {
     /// positive relieves the load; docs/validation.md).
     #[arg(long, value_name = "RAD_PER_M_S", default_value_t = 0.0, allow_negative_numbers = true)]
     pub drift_gain: f64,
-    /// Rigid segments of the flexible launcher: 1 (rigid) or 4 to 400; with `--modal`, the
-    /// intervals of the load quadrature (1 to 400).
-    #[arg(long, value_name = "N", default_value_t = 20)]
+    /// Rigid segments of the flexible launcher: 1 (rigid) or 4 to 400 (not with `--modal`: the
+    /// modal body is one reference body).
+    #[arg(long, value_name = "N", default_value_t = 20, conflicts_with = "modal")]
     pub segments: usize,
     /// Monte Carlo: N dispersed runs with IMU noise, on all cores; montecarlo.json and the statistics
     /// (mean, 3σ, worst with its run's seed, failures) instead of the bundled scenarios.
@@ -457,8 +457,8 @@ pub struct CompareArgs {
     /// Flexible launcher instead: 20 rigid segments, bending on.
     #[arg(long)]
     pub flex: bool,
-    /// Flexible launcher as the modal body instead (three bending modes per plane, the load
-    /// quadrature on 10 intervals; docs/simulator.md): about ten times faster than `--flex`.
+    /// Flexible launcher as the modal body instead (three bending modes per plane; docs/simulator.md):
+    /// about ten times faster than `--flex`.
     #[arg(long, conflicts_with_all = ["rigid", "flex"])]
     pub modal: bool,
     /// Seed of the IMU measurement noise (the same seed gives the same table).

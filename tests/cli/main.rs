@@ -1139,13 +1139,14 @@ fn validate_rigid_nominal_run_writes_metrics_history_and_figures() {
     assert!(run["indexes"]["consumption"].as_f64().unwrap() > 0.0);
 }
 
-/// The modal launcher (`--modal`: three bending modes per plane, the load quadrature on 10
-/// intervals) against the 12-segment chain on the gust run (scenario 4) over 1 to 60 s, through
+/// The modal launcher (`--modal`: three bending modes per plane, its load quadrature exact on
+/// the vehicle's tables) against the 12-segment chain on the gust run (scenario 4) over 1 to 60 s, through
 /// the gust at 48 to 52 s: both fly, and the maximum deflection, the maximum angular error and the
-/// maximum q·α agree within 5 % (measured 1.458 against 1.445 deg, 0.507 against 0.523 deg,
-/// 108.6 against 109.5 kPa deg; the 20-segment chain's angular error, 0.515 deg, is closer);
-/// metrics.json records the structure; `--modal` with 0 load intervals or with `--rigid` exits 2
-/// and writes nothing.
+/// maximum q·α agree within 5 % (measured 2026-12-25: 1.456 against 1.445 deg, 0.522 against
+/// 0.523 deg, 108.9 against 109.5 kPa deg; with the ten-interval load quadrature the modal body
+/// had before, its angular error was 0.507 deg);
+/// metrics.json records the structure (one segment: the reference body); `--modal` with
+/// `--segments` or with `--rigid` exits 2 and writes nothing.
 #[test]
 fn validate_modal_launcher_flies_like_the_segment_chain() {
     let table = final_table();
@@ -1160,17 +1161,19 @@ fn validate_modal_launcher_flies_like_the_segment_chain() {
             serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
         m
     };
-    let modal = fly("validate-modal", &["--modal", "--segments", "10"]);
+    let modal = fly("validate-modal", &["--modal"]);
     let chain = fly("validate-chain12", &["--segments", "12"]);
     assert_eq!((modal["modal"].as_bool(), chain["modal"].as_bool()), (Some(true), Some(false)));
     assert_eq!((modal["modes_per_plane"].as_u64(), chain["modes_per_plane"].is_null()), (Some(3), true));
+    assert_eq!((modal["segments"].as_u64(), chain["segments"].as_u64()), (Some(1), Some(12)));
     for key in ["max_deflection_deg", "max_angular_error_deg", "max_qalpha_kpa_deg"] {
         let get = |m: &serde_json::Value| m["runs"][0]["figures_of_merit"][key].as_f64().unwrap();
         let (a, b) = (get(&modal), get(&chain));
+        println!("{key}: modal {a}, chain {b}");
         assert!((a - b).abs() < 0.05 * b, "{key}: modal {a}, chain {b}");
     }
     for (extra, needle) in [
-        (&["--modal", "--segments", "0"][..], "--segments 0: with --modal"),
+        (&["--modal", "--segments", "10"][..], "cannot be used with"),
         (&["--modal", "--rigid"][..], "cannot be used with"),
     ] {
         let out = tmp("validate-modal-bad");

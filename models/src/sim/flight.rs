@@ -93,9 +93,9 @@ pub struct Flight<'v> {
     /// The chain's spectral radius (rad/s), the flight time it was computed at and how long it
     /// stands (s).
     spectral_radius: Option<(f64, f64, f64)>,
-    /// The aerodynamic quadrature: per interval, the body it loads and its three Gauss points
-    /// (a segment of the chain; an interval of the modal body's reference body).
-    load_points: Vec<(usize, [LoadPoint; 3])>,
+    /// The aerodynamic quadrature: per interval, the body it loads and its Gauss points (a
+    /// segment of the chain; an interval of the modal body's reference body, [`load_points`]).
+    load_points: Vec<(usize, Vec<LoadPoint>)>,
     /// The modal body's load moments ([`Flight::update_load_moments`]), nose and body shapes, and
     /// their polynomials in the interpolation weight on each interval of the modal table.
     load_moments: [LoadMoments; 2],
@@ -106,7 +106,7 @@ pub struct Flight<'v> {
 /// `Σ_p w_p s_c(η_p) b_p(w) b_p(w)ᵀ = G₀ + w G₁ + w² G₂` for `b_p(w) = b_p(t_i) + w Δb_p`
 /// ([`Flight::update_load_moments`]).
 fn load_moment_polynomials(
-    load_points: &[(usize, [LoadPoint; 3])],
+    load_points: &[(usize, Vec<LoadPoint>)],
     point_shapes: &[StationShapes],
     intervals: usize,
 ) -> Vec<[[LoadMoments; 3]; 2]> {
@@ -159,34 +159,66 @@ struct LoadPoint {
     shapes: [f64; 2],
 }
 
-/// Three-point Gauss–Legendre quadrature (exact to degree 5) on each segment of the chain, or on
-/// `config.segments` equal intervals of the modal body's reference body.
-fn load_points(vehicle: &Vehicle, launcher: &Launcher) -> Vec<(usize, [LoadPoint; 3])> {
-    const GAUSS: [(f64, f64); 3] =
-        [(-0.774_596_669_241_483_4, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.774_596_669_241_483_4, 5.0 / 9.0)];
-    let interval = |body: usize, origin_m: f64, a: f64, b: f64| {
+/// Gauss–Legendre nodes and weights on [−1, 1], three points (exact to degree 5).
+const GAUSS_3: [(f64, f64); 3] =
+    [(-0.774_596_669_241_483_4, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.774_596_669_241_483_4, 5.0 / 9.0)];
+
+/// Four points (exact to degree 7); Abramowitz and Stegun, Table 25.4, n = 4.
+const GAUSS_4: [(f64, f64); 4] = [
+    (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+    (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+    (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+    (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+];
+
+/// The normal-load quadrature.
+///
+/// On the chain: three Gauss points on each segment, whose load goes to that segment's body.
+///
+/// On the modal body: four Gauss points on each interval between consecutive breakpoints of the
+/// tables the load moments multiply, the stations of the load distribution (on which the nose
+/// and body shapes are linear) and the nodes of the modes' beam mesh (on which each mode shape
+/// is one Hermite cubic). A moment's integrand `s(η) b_i b_j` is then at most a linear times two
+/// cubics on each interval, degree 7, which four points integrate exactly: the quadrature has no
+/// error of its own. (Ten equal intervals with three points, before, moved the open-loop
+/// divergence of the 0.1 deg nozzle step at 50 s by 4 % of its pitch rate at 3 s:
+/// `sim_nozzle_step_matches_flexible_lila3d`.)
+fn load_points(vehicle: &Vehicle, launcher: &Launcher) -> Vec<(usize, Vec<LoadPoint>)> {
+    let interval = |gauss: &[(f64, f64)], body: usize, origin_m: f64, a: f64, b: f64| {
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        let points = GAUSS.map(|(xi, wt)| {
-            let eta = mid + half * xi;
-            LoadPoint {
-                x_m: origin_m - eta,
-                eta_m: eta,
-                weight_m: wt * half,
-                shapes: vehicle.normal_force_shapes_at(eta),
-            }
-        });
+        let points = gauss
+            .iter()
+            .map(|&(xi, wt)| {
+                let eta = mid + half * xi;
+                LoadPoint {
+                    x_m: origin_m - eta,
+                    eta_m: eta,
+                    weight_m: wt * half,
+                    shapes: vehicle.normal_force_shapes_at(eta),
+                }
+            })
+            .collect();
         (body, points)
     };
     let segments = &launcher.chain.segments;
-    match launcher.modal {
-        None => segments.iter().enumerate().map(|(i, s)| interval(i, s.start_m, s.start_m, s.end_m)).collect(),
-        Some(_) => {
+    match &launcher.modal {
+        None => {
+            segments.iter().enumerate().map(|(i, s)| interval(&GAUSS_3, i, s.start_m, s.start_m, s.end_m)).collect()
+        }
+        Some(m) => {
             let s = segments[0];
-            let n = launcher.config.segments;
-            let len = (s.end_m - s.start_m) / n as f64;
-            (0..n)
-                .map(|k| interval(0, s.start_m, s.start_m + k as f64 * len, s.start_m + (k + 1) as f64 * len))
-                .collect()
+            let mut cuts: Vec<f64> = vehicle
+                .distribution_stations()
+                .iter()
+                .copied()
+                .chain(m.table.mesh_nodes_m())
+                .filter(|&eta| eta > s.start_m && eta < s.end_m)
+                .chain([s.start_m, s.end_m])
+                .collect();
+            cuts.sort_by(f64::total_cmp);
+            // a station shared by both tables to rounding makes no interval
+            cuts.dedup_by(|b, a| *b - *a <= 1e-9 * (s.end_m - s.start_m));
+            cuts.windows(2).map(|w| interval(&GAUSS_4, 0, s.start_m, w[0], w[1])).collect()
         }
     }
 }
@@ -291,10 +323,11 @@ impl<'v> Flight<'v> {
     fn loads(&mut self, t_s: f64, with_angles: bool, x: &[f64]) -> Result<FlightOutputs, SimError> {
         let l = &self.launcher;
         let v = self.vehicle;
-        let n_seg = if l.modal.is_some() { l.config.segments } else { l.chain.segments.len() };
-        if self.load_points.len() != n_seg {
+        // the modal body's quadrature follows the vehicle's tables, which no update changes
+        let n_seg = l.chain.segments.len();
+        if l.modal.is_none() && self.load_points.len() != n_seg {
             return Err(SimError::Config(format!(
-                "the launcher has {n_seg} load intervals, the load quadrature taken at Flight::new {}: build a new Flight for another launcher",
+                "the launcher has {n_seg} segments, the load quadrature taken at Flight::new {}: build a new Flight for another launcher",
                 self.load_points.len()
             )));
         }
@@ -623,7 +656,67 @@ pub type Rotation = Matrix3<f64>;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::multibody::testutil::nan_max;
     use crate::sim::launcher::{LauncherConfig, Structure};
+
+    /// The modal body's load moments `∫ s_c(η) b_i(η) b_j(η) dη` (`load_points`' four-point Gauss
+    /// rule on the tables' breakpoints) against two independent integrals at two grid times:
+    /// (1) the rows of 1 and x against the load shapes' exact moments (the data's unit integral
+    /// and centroid, [`crate::vehicle::Shape`]), to 1e-12; (2) every entry against a 60,000-point
+    /// midpoint sum that knows nothing of the breakpoints, to 1e-6 of `√(G_ii G_jj)`.
+    /// Measured: 4.4e-16 and 2.8e-9. The ten equal intervals of three points each that the modal
+    /// body had before 2026-12-25 miss them by 1.5e-2 and 5.5e-2 (the load shapes' kinks).
+    #[test]
+    fn sim_modal_load_quadrature_is_exact_on_the_tables() {
+        let v = Vehicle::embedded().unwrap();
+        let cfg =
+            LauncherConfig { segments: 1, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
+        let f = Flight::new(&v, Launcher::build(&v, 30.0, cfg, Vector3::zeros()).unwrap(), Environment::default());
+        let m = f.launcher.modal.as_ref().unwrap();
+        let s = f.launcher.chain.segments[0];
+        let basis = |eta: f64, (phi, dphi): ModeValues| {
+            let mut b = LoadBasis::zeros();
+            b[0] = 1.0;
+            b[1] = s.start_m - eta;
+            for k in 0..MAX_MODES_PER_PLANE {
+                b[2 + k] = phi[k];
+                b[2 + MAX_MODES_PER_PLANE + k] = dphi[k];
+            }
+            b
+        };
+        let n = 60_000;
+        let h = (s.end_m - s.start_m) / n as f64;
+        let stations: Vec<(f64, [f64; 2], StationShapes)> = (0..n)
+            .map(|k| {
+                let eta = s.start_m + (k as f64 + 0.5) * h;
+                (eta, v.normal_force_shapes_at(eta), m.table.station(eta))
+            })
+            .collect();
+        let (mut exact_worst, mut midpoint_worst) = (0.0f64, 0.0f64);
+        for i in [0, 12] {
+            let mut midpoint = [LoadMoments::zeros(); 2];
+            for (eta, shapes, st) in &stations {
+                let b = basis(*eta, st.at(GridPoint { i, w: 0.0 }));
+                for c in 0..2 {
+                    midpoint[c] += b * b.transpose() * (shapes[c] * h);
+                }
+            }
+            for (c, shape) in [&v.nose_shape, &v.body_shape].into_iter().enumerate() {
+                let g = f.load_moment_poly[i][c][0];
+                let (m0, m1) = (shape.moments[0], s.start_m * shape.moments[0] - shape.moments[1]);
+                exact_worst = nan_max([exact_worst, (g[(0, 0)] - m0).abs(), (g[(0, 1)] - m1).abs() / s.end_m]);
+                for a in 0..8 {
+                    for b in 0..8 {
+                        let scale = (g[(a, a)] * g[(b, b)]).sqrt();
+                        midpoint_worst = nan_max([midpoint_worst, (g[(a, b)] - midpoint[c][(a, b)]).abs() / scale]);
+                    }
+                }
+            }
+        }
+        println!("modal load moments: against the exact shape moments {exact_worst:e}, against the midpoint sum {midpoint_worst:e}");
+        assert!(exact_worst < 1e-12, "{exact_worst:e}");
+        assert!(midpoint_worst < 1e-6, "{midpoint_worst:e}");
+    }
 
     /// The modal body's aerodynamic loads through the load moments (two 8 × 8 products) against
     /// the sum over the quadrature's stations written out here, at a deformed, moving, yawed
@@ -636,7 +729,7 @@ mod tests {
         let tr = Trajectory::integrate(&v).unwrap();
         let t = 52.3;
         let cfg =
-            LauncherConfig { segments: 7, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
+            LauncherConfig { segments: 1, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
         let l = Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap();
         let mut f = Flight::new(&v, l, Environment::default());
         let mut x = f.initial_state(&tr, t);

@@ -47,16 +47,17 @@ pub enum Structure {
     #[default]
     SegmentChain,
     /// One reference body and its beam modes, interpolated in flight time ([`super::modal`]):
-    /// the nozzle hangs on a node that moves with the modes; `segments` is then the number of
-    /// intervals of the aerodynamic load quadrature.
+    /// the nozzle hangs on a node that moves with the modes. `segments` must then be 1 (the one
+    /// reference body); the aerodynamic load quadrature is exact on the stations of the load and
+    /// mode tables (`Flight`'s `load_points`).
     Modal { modes_per_plane: usize },
 }
 
 /// Structural options of the simulator's launcher.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LauncherConfig {
-    /// Number of rigid segments of the flexible body (1 = rigid launcher); with
-    /// [`Structure::Modal`], the intervals of the load quadrature.
+    /// Number of rigid segments of the flexible body (1 = rigid launcher); 1 with
+    /// [`Structure::Modal`] (its one reference body).
     pub segments: usize,
     pub structure: Structure,
     pub rotary_inertia: RotaryInertia,
@@ -242,11 +243,12 @@ impl Launcher {
         if config.segments == 0 || config.segments > 400 {
             return Err(SimError::Config(format!("segments = {} (1 to 400)", config.segments)));
         }
-        // the modal body is one reference segment; `segments` then cuts only the load quadrature
-        let n_bodies = match config.structure {
-            Structure::SegmentChain => config.segments,
-            Structure::Modal { .. } => 1,
-        };
+        let n_bodies = config.segments;
+        if matches!(config.structure, Structure::Modal { .. }) && n_bodies != 1 {
+            return Err(SimError::Config(format!(
+                "segments = {n_bodies} with the modal body: it is one reference body (segments = 1), its modes carry the bending and its load quadrature is exact on the vehicle's tables"
+            )));
+        }
         let mut beam = beam_at(vehicle, t_s).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
         let nozzle_k = nozzle_point_mass(vehicle, &beam)?;
         let (nozzle_mass_kg, nozzle_cg_aft_of_pivot_m, nozzle_pitch_inertia_kg_m2) = {

@@ -190,6 +190,20 @@ impl ModalTable {
         GridPoint { i, w }
     }
 
+    /// The stations between which every mode shape of the table is one cubic: the nodes of the
+    /// beam meshes of all grid times, ascending (the load quadrature's breakpoints).
+    pub fn mesh_nodes_m(&self) -> Vec<f64> {
+        let mut nodes: Vec<f64> = self
+            .modes
+            .iter()
+            .flat_map(|modes| modes.iter().map(|m| m.mesh()))
+            .flat_map(|mesh| (0..mesh.n_nodes()).map(|i| mesh.node_eta_m(i)))
+            .collect();
+        nodes.sort_by(f64::total_cmp);
+        nodes.dedup();
+        nodes
+    }
+
     /// The shapes at station `eta_m` on every grid time.
     pub fn station(&self, eta_m: f64) -> StationShapes {
         let mut s = StationShapes::default();

@@ -80,6 +80,7 @@ fn sim_launcher_mass_properties_match_the_data_file() {
         // node, the same nozzle) has the chain's mass and centre of mass, built at lift-off and
         // burnt to T as in flight
         let cfg = LauncherConfig {
+            segments: 1,
             structure: super::launcher::Structure::Modal { modes_per_plane: 3 },
             ..LauncherConfig::default()
         };
@@ -221,16 +222,11 @@ fn run_frozen(
 /// 3 s; measured 2026-12-22, when 10 segments gave 2.8, 0.9, 3.1, 3.0 % and 6 segments missed
 /// with q 5.4 % over 3 s).
 ///
-/// The modal launcher at 50 s: θ 0.8 / 1.2 / 1.8 %, q 6.1 / 1.6 / 5.04 % over 1 / 2 / 3 s, since
-/// its reference body carries the data file's pitch inertia (2026-12-24; before, 1.6 % less, and
-/// θ 2.1 / 3.7 / 1.8 %, q 7.4 / 3.8 / 1.2 %). Five of the six figures came closer; q over 3 s,
-/// where the open-loop response has reached 21 deg of attitude, is 5.04 %: the simulator's rate
-/// at 3 s is 0.622 rad/s against LILA3D's 0.655. The 1.2 % before was a compensation: the
-/// smaller inertia sped the divergence up by about what the models otherwise differ by at 3 s.
-/// What that difference is made of is not established (without the rate term of the modal
-/// body's air velocity, q over 3 s is 6.0 %: not the aerodynamic pitch damping LILA3D lacks).
-/// So the modal case is held to 5 % over 2 s and in θ over 3 s, and q over 3 s to 5.5 %; the
-/// issue's 5 % over 3 s is asserted on the segment chains (the simulator's default structure).
+/// The modal launcher at 50 s: θ 1.1 / 2.9 / 1.5 %, q 6.6 / 3.3 / 1.2 % over 1 / 2 / 3 s
+/// (2026-12-25), since its load quadrature is exact on the vehicle's tables (`load_points`).
+/// With the ten equal intervals of three Gauss points it had before, q over 3 s was 5.04 %: the
+/// open-loop divergence amplifies the quadrature's error on the centre of pressure (the same
+/// figure with 20, 40, 80 and 160 such intervals: 2.1, 1.5, 1.26, 1.22 %).
 #[test]
 fn sim_nozzle_step_matches_flexible_lila3d() {
     use crate::lila3d::{lila3d, Kind};
@@ -240,7 +236,7 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
     let step = 0.1_f64.to_radians();
     use super::launcher::Structure;
     let (chain, modal) = (Structure::SegmentChain, Structure::Modal { modes_per_plane: 3 });
-    for (t0, segments, structure) in [(50.0, 20, chain), (15.0, 20, chain), (50.0, 12, chain), (50.0, 10, modal)] {
+    for (t0, segments, structure) in [(50.0, 20, chain), (15.0, 20, chain), (50.0, 12, chain), (50.0, 1, modal)] {
         let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure);
         let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments, structure);
         let lin = lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss;
@@ -291,12 +287,10 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
                 err_of.insert((name, window_s as usize), err / peak);
             }
         }
-        let is_modal = matches!(structure, Structure::Modal { .. });
         if t0 == 50.0 {
             for w in [2, 3] {
-                let q_limit = if is_modal && w == 3 { 0.055 } else { 0.05 };
                 assert!(
-                    err_of[&("theta", w)] < 0.05 && err_of[&("q", w)] < q_limit,
+                    err_of[&("theta", w)] < 0.05 && err_of[&("q", w)] < 0.05,
                     "T = {t0} s, {structure:?}: {err_of:?}"
                 );
             }
@@ -323,7 +317,7 @@ fn sim_free_flexible_launcher_conserves_energy_and_momentum() {
     let (e, l, p) = free_flight_drift(Structure::SegmentChain, 10, 2.5e-4);
     println!("chain, 100 s free flight: energy {e:e}, angular momentum {l:e}, linear momentum {p:e}");
     assert!(e <= 1e-6 && l <= 1e-6 && p <= 1e-6, "drift: energy {e:e}, L {l:e}, p {p:e}");
-    let (e, l, p) = free_flight_drift(Structure::Modal { modes_per_plane: 3 }, 10, 1e-3);
+    let (e, l, p) = free_flight_drift(Structure::Modal { modes_per_plane: 3 }, 1, 1e-3);
     println!("modal, 100 s free flight: energy {e:e}, angular momentum {l:e}, linear momentum {p:e}");
     assert!(e <= 1e-6 && l <= 1e-6 && p <= 1e-6, "drift: energy {e:e}, L {l:e}, p {p:e}");
 }
@@ -497,7 +491,7 @@ fn sim_modal_launcher_frequencies_match_the_beam_within_2_percent() {
     for rotary in [RotaryInertia::FromRollInertia, RotaryInertia::EulerBernoulli] {
         for &t in &[5.0, 55.0, 57.5, 95.0] {
             let beam: Vec<f64> = bending_modes(&v, t).unwrap().iter().map(|m| m.omega_rad_s).collect();
-            let cfg = LauncherConfig { structure: Structure::Modal { modes_per_plane: 3 }, ..config(10, rotary) };
+            let cfg = LauncherConfig { structure: Structure::Modal { modes_per_plane: 3 }, ..config(1, rotary) };
             let l = Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap();
             assert_eq!(l.model.nbodies(), 3, "launcher, pivot node, nozzle");
             let sim = bending_frequencies_rad_s(&l, 3).unwrap();
@@ -512,6 +506,7 @@ fn sim_modal_launcher_frequencies_match_the_beam_within_2_percent() {
     // the burn. Measured: 134, 152, 190 and 206 rad/s at 5, 55, 95 and 107 s.
     for &t in &[5.0, 55.0, 95.0, 107.0] {
         let cfg = LauncherConfig {
+            segments: 1,
             structure: Structure::Modal { modes_per_plane: 3 },
             bending_frequency_scale: 1.2,
             ..LauncherConfig::default()
@@ -527,12 +522,13 @@ fn sim_modal_launcher_frequencies_match_the_beam_within_2_percent() {
 /// `build_sharing`) is the launcher `build` makes: the same node joint after the build and after
 /// the burn to another grid interval, with the dispersions applied, and the same frequencies to
 /// the last bit. A table that is not the build's (another number of modes), or one handed to a
-/// segment chain, is refused with what differs.
+/// segment chain, is refused with what differs; so is a modal body cut into segments.
 #[test]
 fn sim_modal_launcher_on_a_shared_table_is_the_launcher_build_makes() {
     use super::launcher::Structure;
     let v = Vehicle::embedded().unwrap();
     let cfg = LauncherConfig {
+        segments: 1,
         structure: Structure::Modal { modes_per_plane: 3 },
         bending_frequency_scale: 0.85,
         bending_damping_scale: 0.8,
@@ -558,6 +554,10 @@ fn sim_modal_launcher_on_a_shared_table_is_the_launcher_build_makes() {
     assert!(Launcher::modal_table(&v, chain.structure).unwrap().is_none());
     let e = Launcher::build_sharing(&v, 20.0, chain, Vector3::zeros(), Some(shared)).unwrap_err().to_string();
     assert!(e.contains("segment-chain"), "{e}");
+    // the modal body is one body: a segment count other than 1 is refused, not ignored
+    let cut = LauncherConfig { segments: 10, ..cfg };
+    let e = Launcher::build(&v, 20.0, cut, Vector3::zeros()).unwrap_err().to_string();
+    assert!(e.contains("segments = 10 with the modal body"), "{e}");
 }
 
 /// A data file whose iyy leaves the one-body launcher less than half its roll inertia is refused

@@ -31,8 +31,6 @@ const RATE_HZ: f64 = 50.0;
 const T_START_S: f64 = 1.0;
 /// Segments of the flexible launcher (as `synth validate`).
 const FLEX_SEGMENTS: usize = 20;
-/// Intervals of the modal launcher's load quadrature (`--modal`, as in docs/validation.md).
-const MODAL_LOAD_INTERVALS: usize = 10;
 /// The run of Figure 6-1.
 const AMPLIFIED_TORQUE_RUN: u32 = 8;
 
@@ -48,7 +46,7 @@ struct CompareFile {
     /// same for a program, as in `synth validate`'s metrics.json.
     plant: &'static str,
     rigid: bool,
-    /// The flexible body as modes (`segments` then counts the load intervals).
+    /// The flexible body as modes (`segments` then 1: its one reference body).
     modal: bool,
     /// The modal body's bending modes per plane; null for the segment chain and the rigid body.
     modes_per_plane: Option<usize>,
@@ -88,7 +86,7 @@ pub fn run(cli: &Cli, args: &CompareArgs) -> Result<()> {
         t_start_s: T_START_S,
         t_end_s: args.t_end,
         rigid: !(args.flex || args.modal),
-        segments: if args.modal { MODAL_LOAD_INTERVALS } else { FLEX_SEGMENTS },
+        segments: FLEX_SEGMENTS,
         structure: flexible_structure(args.modal),
         step_s: synth::sim::run::DEFAULT_STEP_S,
         noise: (!args.no_noise).then(|| MeasurementNoise::tactical(args.seed)),

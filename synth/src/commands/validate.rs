@@ -34,7 +34,7 @@ use crate::output::{announce, Staging};
 struct MetricsFile {
     autopilot: String,
     rigid: bool,
-    /// The flexible body as modes (`segments` then counts the load intervals).
+    /// The flexible body as modes (`segments` then 1: its one reference body).
     modal: bool,
     /// The modal body's bending modes per plane; null for the segment chain and the rigid body.
     modes_per_plane: Option<usize>,
@@ -84,13 +84,7 @@ fn validate(args: &ValidateArgs, range: (f64, f64)) -> Result<()> {
             args.drift_gain
         )));
     }
-    if args.modal && !(1..=400).contains(&args.segments) {
-        return Err(usage(format!(
-            "--segments {}: with --modal, the load quadrature's intervals, 1 to 400",
-            args.segments
-        )));
-    }
-    if !(args.modal || args.segments == 1 || (4..=400).contains(&args.segments)) {
+    if !(args.segments == 1 || (4..=400).contains(&args.segments)) {
         return Err(usage(format!(
             "--segments {}: must be 1 (rigid) or 4 to 400 (the chain must carry three bending modes per plane)",
             args.segments

@@ -65,7 +65,8 @@ pub struct ValidationRun {
 pub struct ValidationResults {
     pub autopilot: String,
     pub rigid: bool,
-    /// The flexible body as modes (`segments` then counts the load intervals); absent, as in
+    /// The flexible body as modes (`segments` then 1, its one reference body; a file written
+    /// before 2026-12-25 counts the load quadrature's intervals there); absent, as in
     /// the files written before the modal body, means the segment chain.
     pub modal: bool,
     /// The modal body's bending modes per plane (None for the segment chain and the rigid

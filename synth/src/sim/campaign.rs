@@ -94,10 +94,10 @@ pub fn plant_name(rigid: bool, modal: bool) -> &'static str {
 }
 
 /// How a flown launcher is carried, for the tables' headers: the modal body's modes per plane
-/// and load intervals (`modes_per_plane` given), or the segments.
+/// (`modes_per_plane` given), or the segments.
 pub fn structure_detail(modes_per_plane: Option<usize>, segments: usize) -> String {
     match modes_per_plane {
-        Some(n) => format!("{n} bending modes per plane, {segments} load intervals"),
+        Some(n) => format!("{n} bending modes per plane"),
         None => format!("{segments} segment{}", if segments == 1 { "" } else { "s" }),
     }
 }
@@ -132,9 +132,10 @@ impl CampaignSettings {
         }
     }
 
-    /// The launcher's segments as flown.
+    /// The launcher's segments as flown: 1 for the rigid body and for the modal body (one
+    /// reference body; its modes carry the bending).
     pub fn segments_flown(&self) -> usize {
-        if self.rigid {
+        if self.rigid || matches!(self.structure, Structure::Modal { .. }) {
             1
         } else {
             self.segments
