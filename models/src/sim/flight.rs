@@ -713,7 +713,10 @@ mod tests {
                 }
             }
         }
-        println!("modal load moments: against the exact shape moments {exact_worst:e}, against the midpoint sum {midpoint_worst:e}");
+        println!(
+            "modal load moments on {} intervals: against the exact shape moments {exact_worst:e}, against the midpoint sum {midpoint_worst:e}",
+            f.load_points.len()
+        );
         assert!(exact_worst < 1e-12, "{exact_worst:e}");
         assert!(midpoint_worst < 1e-6, "{midpoint_worst:e}");
     }
