@@ -293,7 +293,7 @@ impl BandMatrix {
 /// 4-point Gauss-Legendre rule on [-1, 1] (Abramowitz & Stegun, Table 25.4,
 /// p. 916): exact to degree 7, i.e. for the consistent-mass integrand
 /// (cubic × cubic × linear m) on each sub-interval where m is linear.
-const GAUSS4: [(f64, f64); 4] = [
+pub(crate) const GAUSS4: [(f64, f64); 4] = [
     (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
     (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
     (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),

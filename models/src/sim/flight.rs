@@ -13,7 +13,8 @@
 //!   loads distributed along every segment, `dF = −½ ρ |V| S dCN/dα(η) V⊥ dη`
 //!   with `V⊥` the local lateral air velocity of the station (segment
 //!   velocity at the station less the wind): the local incidence of Eq. 3-3
-//!   in its small-angle form, three Gauss points per segment.
+//!   in its small-angle form, integrated exactly over the piecewise-linear
+//!   load distribution (per segment, three moments of the load shapes).
 //! * Actuators: second-order (Eq. 3-14) with rate and stroke limits (the
 //!   limits applied after each step); their positions are the rest angles of
 //!   the gimbal's servo springs.
@@ -26,6 +27,7 @@ use super::launcher::Launcher;
 use super::modal::{GridPoint, StationShapes, MAX_MODES_PER_PLANE};
 use super::SimError;
 use crate::atmosphere::us76;
+use crate::beam::GAUSS4;
 use crate::multibody::{aba_after_kinematics, forward_kinematics, Force, OdeSystem, Rk4, Workspace};
 use crate::nolila3d::t_bi;
 use crate::trajectory::{delivered_thrust_n, Trajectory, MU_EARTH_M3_S2, R_EARTH_M};
@@ -93,9 +95,9 @@ pub struct Flight<'v> {
     /// The chain's spectral radius (rad/s), the flight time it was computed at and how long it
     /// stands (s).
     spectral_radius: Option<(f64, f64, f64)>,
-    /// The aerodynamic quadrature: per interval, the body it loads and its Gauss points (a
-    /// segment of the chain; an interval of the modal body's reference body, [`load_points`]).
-    load_points: Vec<(usize, Vec<LoadPoint>)>,
+    /// The chain's normal-load moments, one per segment ([`segment_load_moments`]); empty on
+    /// the modal body.
+    segment_moments: Vec<SegmentLoadMoments>,
     /// The modal body's load moments ([`Flight::update_load_moments`]), nose and body shapes, and
     /// their polynomials in the interpolation weight on each interval of the modal table.
     load_moments: [LoadMoments; 2],
@@ -106,7 +108,7 @@ pub struct Flight<'v> {
 /// `Σ_p w_p s_c(η_p) b_p(w) b_p(w)ᵀ = G₀ + w G₁ + w² G₂` for `b_p(w) = b_p(t_i) + w Δb_p`
 /// ([`Flight::update_load_moments`]).
 fn load_moment_polynomials(
-    load_points: &[(usize, Vec<LoadPoint>)],
+    points: &[LoadPoint],
     point_shapes: &[StationShapes],
     intervals: usize,
 ) -> Vec<[[LoadMoments; 3]; 2]> {
@@ -120,7 +122,6 @@ fn load_moment_polynomials(
         }
         b
     };
-    let points: Vec<&LoadPoint> = load_points.iter().flat_map(|(_, pts)| pts.iter()).collect();
     (0..intervals)
         .map(|i| {
             let mut g = [[LoadMoments::zeros(); 3]; 2];
@@ -159,68 +160,97 @@ struct LoadPoint {
     shapes: [f64; 2],
 }
 
-/// Gauss–Legendre nodes and weights on [−1, 1], three points (exact to degree 5).
-const GAUSS_3: [(f64, f64); 3] =
-    [(-0.774_596_669_241_483_4, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.774_596_669_241_483_4, 5.0 / 9.0)];
+/// Gauss–Legendre nodes and weights on [−1, 1], two points (exact to degree 3).
+const GAUSS_2: [(f64, f64); 2] = [(-0.577_350_269_189_625_8, 1.0), (0.577_350_269_189_625_8, 1.0)];
 
-/// Four points (exact to degree 7); Abramowitz and Stegun, Table 25.4, n = 4.
-const GAUSS_4: [(f64, f64); 4] = [
-    (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
-    (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
-    (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
-    (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
-];
+/// The stations of `[a, b]` where the load distribution's shapes may kink, with both ends, and
+/// `extra` stations (ascending, the ones within 1e-9 of the span of another dropped).
+fn load_cuts(vehicle: &Vehicle, a: f64, b: f64, extra: &[f64]) -> Vec<f64> {
+    let mut cuts: Vec<f64> = vehicle
+        .distribution_stations()
+        .iter()
+        .chain(extra)
+        .copied()
+        .filter(|&eta| eta > a && eta < b)
+        .chain([a, b])
+        .collect();
+    cuts.sort_by(f64::total_cmp);
+    // a station shared by both tables to rounding makes no interval
+    cuts.dedup_by(|hi, lo| *hi - *lo <= 1e-9 * (b - a));
+    cuts
+}
 
-/// The normal-load quadrature.
+/// One segment's normal-load moments: for the nose and the body load shapes `s_c`,
+/// `[∫ s_c, ∫ s_c x, ∫ s_c x²]` over the segment, `x = a_i − η` the station in its frame.
 ///
-/// On the chain: three Gauss points on each segment, whose load goes to that segment's body.
+/// A rigid segment's lateral air velocity is affine in `x` (its origin's plus `ω × r`), so its
+/// normal load and that load's moment about the origin are these three numbers times the state
+/// ([`Flight::loads`]): no sum over stations per derivative.
+#[derive(Debug, Clone, Copy)]
+struct SegmentLoadMoments {
+    body: usize,
+    shapes: [[f64; 3]; 2],
+}
+
+/// The chain's [`SegmentLoadMoments`], exact: two Gauss points on each interval between the
+/// segment's ends and the load distribution's stations inside it, on which each shape is linear
+/// and the integrand, a linear times `x²` at most, is a cubic.
 ///
-/// On the modal body: four Gauss points on each interval between consecutive breakpoints of the
-/// tables the load moments multiply, the stations of the load distribution (on which the nose
-/// and body shapes are linear) and the nodes of the modes' beam mesh (on which each mode shape
-/// is one Hermite cubic). A moment's integrand `s(η) b_i b_j` is then at most a linear times two
-/// cubics on each interval, degree 7, which four points integrate exactly: the quadrature has no
-/// error of its own. (Ten equal intervals with three points, before, moved the open-loop
-/// divergence of the 0.1 deg nozzle step at 50 s by 4 % of its pitch rate at 3 s:
-/// `sim_nozzle_step_matches_flexible_lila3d`.)
-fn load_points(vehicle: &Vehicle, launcher: &Launcher) -> Vec<(usize, Vec<LoadPoint>)> {
-    let interval = |gauss: &[(f64, f64)], body: usize, origin_m: f64, a: f64, b: f64| {
-        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        let points = gauss
-            .iter()
-            .map(|&(xi, wt)| {
+/// Before 2026-12-25 the chain took three Gauss points on each whole segment, across the shapes'
+/// kinks: on the rigid launcher's one 30 m segment that made the nose shape's normal force 27 %
+/// too large and moved its centroid from 2.54 to 3.38 m (the 20 segments' 1.5 m: 0.4 %).
+fn segment_load_moments(vehicle: &Vehicle, launcher: &Launcher) -> Vec<SegmentLoadMoments> {
+    launcher
+        .chain
+        .segments
+        .iter()
+        .enumerate()
+        .map(|(body, seg)| {
+            let mut shapes = [[0.0; 3]; 2];
+            for w in load_cuts(vehicle, seg.start_m, seg.end_m, &[]).windows(2) {
+                let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+                for (xi, wt) in GAUSS_2 {
+                    let eta = mid + half * xi;
+                    let x = seg.start_m - eta;
+                    for (m, s) in shapes.iter_mut().zip(vehicle.normal_force_shapes_at(eta)) {
+                        let ws = wt * half * s;
+                        m[0] += ws;
+                        m[1] += ws * x;
+                        m[2] += ws * x * x;
+                    }
+                }
+            }
+            SegmentLoadMoments { body, shapes }
+        })
+        .collect()
+}
+
+/// The modal body's normal-load quadrature: four Gauss points on each interval between
+/// consecutive breakpoints of the tables the load moments multiply, the stations of the load
+/// distribution (on which the nose and body shapes are linear) and the nodes of the modes' beam
+/// mesh (on which each mode shape is one Hermite cubic). A moment's integrand `s(η) b_i b_j` is
+/// then at most a linear times two cubics on each interval, degree 7, which four points
+/// integrate exactly: the quadrature has no error of its own. (Ten equal intervals with three
+/// points, before, moved the open-loop divergence of the 0.1 deg nozzle step at 50 s by 4 % of
+/// its pitch rate at 3 s: `sim_nozzle_step_matches_flexible_lila3d`.) Empty on the chain.
+fn modal_load_points(vehicle: &Vehicle, launcher: &Launcher) -> Vec<LoadPoint> {
+    let Some(m) = &launcher.modal else { return Vec::new() };
+    let s = launcher.chain.segments[0];
+    let cuts = load_cuts(vehicle, s.start_m, s.end_m, &m.table.mesh_nodes_m());
+    cuts.windows(2)
+        .flat_map(|w| {
+            let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+            GAUSS4.map(|(xi, wt)| {
                 let eta = mid + half * xi;
                 LoadPoint {
-                    x_m: origin_m - eta,
+                    x_m: s.start_m - eta,
                     eta_m: eta,
                     weight_m: wt * half,
                     shapes: vehicle.normal_force_shapes_at(eta),
                 }
             })
-            .collect();
-        (body, points)
-    };
-    let segments = &launcher.chain.segments;
-    match &launcher.modal {
-        None => {
-            segments.iter().enumerate().map(|(i, s)| interval(&GAUSS_3, i, s.start_m, s.start_m, s.end_m)).collect()
-        }
-        Some(m) => {
-            let s = segments[0];
-            let mut cuts: Vec<f64> = vehicle
-                .distribution_stations()
-                .iter()
-                .copied()
-                .chain(m.table.mesh_nodes_m())
-                .filter(|&eta| eta > s.start_m && eta < s.end_m)
-                .chain([s.start_m, s.end_m])
-                .collect();
-            cuts.sort_by(f64::total_cmp);
-            // a station shared by both tables to rounding makes no interval
-            cuts.dedup_by(|b, a| *b - *a <= 1e-9 * (s.end_m - s.start_m));
-            cuts.windows(2).map(|w| interval(&GAUSS_4, 0, s.start_m, w[0], w[1])).collect()
-        }
-    }
+        })
+        .collect()
 }
 
 /// h·ρ (ρ the largest |λ| of the linearised chain) kept at or below this, against RK4's
@@ -243,9 +273,11 @@ impl<'v> Flight<'v> {
     pub fn new(vehicle: &'v Vehicle, launcher: Launcher, env: Environment) -> Self {
         let ws = Workspace::new(&launcher.model);
         let (nv, nb) = (launcher.model.nv(), launcher.model.nbodies());
-        let load_points = load_points(vehicle, &launcher);
+        let segment_moments =
+            if launcher.modal.is_none() { segment_load_moments(vehicle, &launcher) } else { Vec::new() };
+        let load_points = modal_load_points(vehicle, &launcher);
         let point_shapes: Vec<StationShapes> = match &launcher.modal {
-            Some(m) => load_points.iter().flat_map(|(_, pts)| pts.iter().map(|p| m.table.station(p.eta_m))).collect(),
+            Some(m) => load_points.iter().map(|p| m.table.station(p.eta_m)).collect(),
             None => Vec::new(),
         };
         let load_moment_poly = match &launcher.modal {
@@ -253,7 +285,7 @@ impl<'v> Flight<'v> {
             None => Vec::new(),
         };
         let mut flight = Self {
-            load_points,
+            segment_moments,
             load_moments: [LoadMoments::zeros(); 2],
             load_moment_poly,
             vehicle,
@@ -325,10 +357,10 @@ impl<'v> Flight<'v> {
         let v = self.vehicle;
         // the modal body's quadrature follows the vehicle's tables, which no update changes
         let n_seg = l.chain.segments.len();
-        if l.modal.is_none() && self.load_points.len() != n_seg {
+        if l.modal.is_none() && self.segment_moments.len() != n_seg {
             return Err(SimError::Config(format!(
-                "the launcher has {n_seg} segments, the load quadrature taken at Flight::new {}: build a new Flight for another launcher",
-                self.load_points.len()
+                "the launcher has {n_seg} segments, the load moments taken at Flight::new {}: build a new Flight for another launcher",
+                self.segment_moments.len()
             )));
         }
         self.f_ext.iter_mut().for_each(|f| *f = Force::zeros());
@@ -415,21 +447,22 @@ impl<'v> Flight<'v> {
                     self.f_ext[0][3 + k] += f[k];
                 }
             } else {
-                for (i, points) in &self.load_points {
-                    let i = *i;
-                    let (w, vo, wind_b) = self.body_motion(i, &wind_i);
-                    for p in points {
-                        let r = Vector3::new(p.x_m, 0.0, 0.0);
-                        let air = vo + w.cross(&r) - wind_b;
-                        let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
-                        let df = -0.5 * atm.density_kg_m3 * speed * sref * slope * p.weight_m;
-                        let f = Vector3::new(0.0, df * air[1], df * air[2]);
-                        let m = r.cross(&f);
-                        for k in 0..3 {
-                            self.f_ext[i][k] += m[k];
-                            self.f_ext[i][3 + k] += f[k];
-                        }
-                    }
+                // Σ over the segment of K s(η) (air_y, air_z) and of its moment r × dF, with
+                // air = u + ω × (x, 0, 0): the moments A_k = Σ s x^k times the state
+                let k_aero = -0.5 * atm.density_kg_m3 * speed * sref;
+                for sm in &self.segment_moments {
+                    let (w, vo, wind_b) = self.body_motion(sm.body, &wind_i);
+                    let u = vo - wind_b;
+                    let a: [f64; 3] = std::array::from_fn(|k| {
+                        Vehicle::normal_force_slope_from_shapes(&aero, [sm.shapes[0][k], sm.shapes[1][k]])
+                    });
+                    let (fy, fz) = (k_aero * (a[0] * u[1] + a[1] * w[2]), k_aero * (a[0] * u[2] - a[1] * w[1]));
+                    let (my, mz) = (-k_aero * (a[1] * u[2] - a[2] * w[1]), k_aero * (a[1] * u[1] + a[2] * w[2]));
+                    let f = &mut self.f_ext[sm.body];
+                    f[1] += my;
+                    f[2] += mz;
+                    f[4] += fy;
+                    f[5] += fz;
                 }
             }
         }
@@ -715,10 +748,111 @@ mod tests {
         }
         println!(
             "modal load moments on {} intervals: against the exact shape moments {exact_worst:e}, against the midpoint sum {midpoint_worst:e}",
-            f.load_points.len()
+            modal_load_points(&v, &f.launcher).len() / GAUSS4.len()
         );
         assert!(exact_worst < 1e-12, "{exact_worst:e}");
         assert!(midpoint_worst < 1e-6, "{midpoint_worst:e}");
+    }
+
+    /// The chain's segment load moments summed over the segments are the load distribution's own
+    /// moments `[∫ s_c, ∫ s_c η, ∫ s_c η²]` ([`crate::vehicle::Shape`], exact from its table), for
+    /// the rigid launcher (one 30 m segment), 12 and 20 segments, to 1e-12. Measured: 3.1e-16.
+    /// (The three Gauss points per whole segment of before 2026-12-25 miss by 0.70 on one segment,
+    /// 4.2e-3 on 20.)
+    #[test]
+    fn sim_chain_load_moments_are_the_distribution_exactly() {
+        let v = Vehicle::embedded().unwrap();
+        let mut worst = 0.0f64;
+        for segments in [1, 12, 20] {
+            let cfg = LauncherConfig { segments, ..Default::default() };
+            let f = Flight::new(&v, Launcher::build(&v, 40.0, cfg, Vector3::zeros()).unwrap(), Environment::default());
+            assert_eq!(f.segment_moments.len(), segments);
+            for (c, shape) in [&v.nose_shape, &v.body_shape].into_iter().enumerate() {
+                let mut total = [0.0; 3];
+                for sm in &f.segment_moments {
+                    // back from x = a_i − η to η: η = a_i − x
+                    let a_i = f.launcher.chain.segments[sm.body].start_m;
+                    let [m0, m1, m2] = sm.shapes[c];
+                    total[0] += m0;
+                    total[1] += a_i * m0 - m1;
+                    total[2] += a_i * a_i * m0 - 2.0 * a_i * m1 + m2;
+                }
+                for (got, want) in total.iter().zip(shape.moments) {
+                    worst = nan_max([worst, (got - want).abs() / want.abs()]);
+                }
+            }
+        }
+        println!("chain load moments against the distribution's: {worst:e}");
+        assert!(worst < 1e-12, "{worst:e}");
+    }
+
+    /// The chain's normal loads through the segment moments against the station sum written out
+    /// here (a 40,000-point midpoint rule on each segment, `dF = −½ ρ |V| S dCN/dα(η) dη` times the
+    /// section's lateral air velocity, its moment `r × dF`), at a moving, pitching, yawing state in
+    /// a crosswind, on the rigid launcher and on 12 segments: every segment's lateral force and
+    /// moment to 1e-6 of the largest. Measured: 5.6e-9 (the three Gauss points per whole segment
+    /// of before 2026-12-25: 1.4).
+    #[test]
+    fn sim_chain_loads_equal_the_station_sum() {
+        let v = Vehicle::embedded().unwrap();
+        let tr = Trajectory::integrate(&v).unwrap();
+        let t = 40.0;
+        let mut worst = 0.0f64;
+        for segments in [1, 12] {
+            let cfg = LauncherConfig { segments, ..Default::default() };
+            let env = Environment {
+                wind_speed_m_s: vec![15.0],
+                wind_direction: Vector3::new(0.0, 0.6, -0.8),
+                ..Environment::default()
+            };
+            let mut f = Flight::new(&v, Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap(), env);
+            f.thrust_on = false;
+            let mut x = f.initial_state(&tr, t);
+            let nq = f.nq();
+            x[nq] += 0.02; // roll rate
+            x[nq + 1] -= 0.03; // pitch rate
+            x[nq + 2] += 0.025; // yaw rate
+            x[nq + 4] += 8.0; // sideslip
+            x[nq + 5] -= 5.0;
+            f.outputs(t, &x).unwrap();
+
+            let (r0, p0) = f.ws.body_pose(0);
+            let altitude = (p0 + Vector3::new(R_EARTH_M, 0.0, 0.0)).norm() - R_EARTH_M;
+            let atm = us76(altitude).unwrap();
+            let wind_i = f.env.wind_m_s(t, altitude);
+            let v0 = f.ws.body_velocity(0);
+            let speed = (Vector3::new(v0[3], v0[4], v0[5]) - r0.transpose() * wind_i).norm();
+            let aero = v.aero(speed / atm.speed_of_sound_m_s);
+            let k = -0.5 * atm.density_kg_m3 * speed * v.geometry.reference_area_m2;
+            let mut sums = Vec::new();
+            for (i, seg) in f.launcher.chain.segments.iter().enumerate() {
+                let (w, vo, wind_b) = f.body_motion(i, &wind_i);
+                let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+                let n = 40_000;
+                let h = (seg.end_m - seg.start_m) / n as f64;
+                for j in 0..n {
+                    let eta = seg.start_m + (j as f64 + 0.5) * h;
+                    let r = Vector3::new(seg.start_m - eta, 0.0, 0.0);
+                    let air = vo + w.cross(&r) - wind_b;
+                    let df = k * v.normal_force_slope_per_m(&aero, eta) * h;
+                    let fp = Vector3::new(0.0, df * air[1], df * air[2]);
+                    force += fp;
+                    moment += r.cross(&fp);
+                }
+                sums.push((force, moment));
+            }
+            let scale = nan_max(sums.iter().map(|(fo, m)| fo.norm().max(m.norm() / 10.0)));
+            assert!(scale > 100.0, "the state must load: {scale}");
+            for (i, (force, moment)) in sums.iter().enumerate() {
+                let got = f.f_ext[i];
+                // the nose segment also carries the axial force, along x only
+                for (g, want) in [(got[1], moment[1]), (got[2], moment[2]), (got[4], force[1]), (got[5], force[2])] {
+                    worst = nan_max([worst, (g - want).abs() / scale]);
+                }
+            }
+        }
+        println!("chain loads against the station sum: {worst:e}");
+        assert!(worst < 1e-6, "{worst:e}");
     }
 
     /// The modal body's aerodynamic loads through the load moments (two 8 × 8 products) against
@@ -760,25 +894,23 @@ mod tests {
         let speed = air0.norm();
         let aero = v.aero(speed / atm.speed_of_sound_m_s);
         let (mut force, mut moment, mut tau) = (Vector3::zeros(), Vector3::zeros(), [0.0; 6]);
-        for (_, points) in &f.load_points {
-            for p in points {
-                let station = m.table.station(p.eta_m);
-                let (phi, _) = station.at(m.at);
-                let s = station.section_motion(m.at, 3, &q_m, &v_m);
-                let (rate, turn) = (s.deflection_rate, s.turn);
-                let r = Vector3::new(p.x_m, 0.0, 0.0);
-                let air = air0 + w.cross(&r) + rate;
-                let across = air - turn.cross(&air);
-                let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
-                let df = -0.5 * atm.density_kg_m3 * speed * v.geometry.reference_area_m2 * slope * p.weight_m;
-                let f_section = Vector3::new(0.0, df * across[1], df * across[2]);
-                let fp = f_section + turn.cross(&f_section);
-                force += fp;
-                moment += r.cross(&fp);
-                for k in 0..3 {
-                    tau[k] += phi[k] * fp[2];
-                    tau[3 + k] += phi[k] * fp[1];
-                }
+        for p in &modal_load_points(&v, &f.launcher) {
+            let station = m.table.station(p.eta_m);
+            let (phi, _) = station.at(m.at);
+            let s = station.section_motion(m.at, 3, &q_m, &v_m);
+            let (rate, turn) = (s.deflection_rate, s.turn);
+            let r = Vector3::new(p.x_m, 0.0, 0.0);
+            let air = air0 + w.cross(&r) + rate;
+            let across = air - turn.cross(&air);
+            let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
+            let df = -0.5 * atm.density_kg_m3 * speed * v.geometry.reference_area_m2 * slope * p.weight_m;
+            let f_section = Vector3::new(0.0, df * across[1], df * across[2]);
+            let fp = f_section + turn.cross(&f_section);
+            force += fp;
+            moment += r.cross(&fp);
+            for k in 0..3 {
+                tau[k] += phi[k] * fp[2];
+                tau[3 + k] += phi[k] * fp[1];
             }
         }
         force[0] -= 0.5 * atm.density_kg_m3 * speed * speed * v.geometry.reference_area_m2 * aero.ca0;

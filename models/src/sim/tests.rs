@@ -211,16 +211,20 @@ fn run_frozen(
 /// The simulator freezes the mass, not the trajectory: its vehicle keeps accelerating and
 /// climbing, so its dynamic pressure moves while LILA3D's is that of the trim point. At the
 /// nominal's maximum dynamic pressure (T = 50 s) q̄ is stationary and the comparison isolates the
-/// models: within 5 % over 2 and 3 s (measured θ 2.4 % and 0.8 %, q 2.9 % and 2.7 %; over the
-/// first second, where the response is small and the bending and the nozzle's 15 Hz servo mode,
-/// absent from LILA3D, weigh most, q 6.6 %). The airframe is aerodynamically unstable there and
+/// models: within 5 % over 2 and 3 s (measured 2026-12-25, the load quadrature exact on the
+/// load distribution's stations: θ 2.8 % and 1.2 %, q 3.3 % and 1.7 %; over the first second,
+/// where the response is small and the bending and the nozzle's 15 Hz servo mode, absent from
+/// LILA3D, weigh most, q 6.8 %; with three Gauss points per segment across the distribution's
+/// kinks, before: θ 2.4 and 0.8 %, q 2.9 and 2.7 %). The airframe is aerodynamically unstable there and
 /// the open-loop response diverges: θ reaches 3.2 deg at 2 s and 21 deg at 3 s (the simulator's
 /// normal force is proportional to the local lateral air velocity, so it stays close to the
 /// linear model at those incidences). At T = 15 s (V ≈ 150 m/s, 13 m/s² of acceleration: q̄ +50 % in 3 s) the
-/// gap grows with the window: θ 1.5 / 2.3 / 7.8 %, q 9.7 / 8.5 / 16 % over 1 / 2 / 3 s.
-/// The 12-segment chain at 50 s meets the same 5 % (θ 4.0 and 2.9 %, q 4.5 and 1.8 % over 2 and
-/// 3 s; measured 2026-12-22, when 10 segments gave 2.8, 0.9, 3.1, 3.0 % and 6 segments missed
-/// with q 5.4 % over 3 s).
+/// gap grows with the window: θ 1.5 / 2.4 / 8.0 %, q 9.7 / 8.7 / 17 % over 1 / 2 / 3 s.
+/// The 12-segment chain at 50 s meets the same 5 % (θ 3.8 and 2.6 %, q 4.3 and 1.6 % over 2 and
+/// 3 s; 4.0, 2.9, 4.5 and 1.8 % before the exact quadrature; on 2026-12-22 10 segments gave
+/// 2.8, 0.9, 3.1, 3.0 % and 6 segments missed with q 5.4 % over 3 s). The two structures now
+/// agree with each other closer than with LILA3D: over 2 and 3 s the 20-segment chain's θ 2.8
+/// and 1.2 %, q 3.3 and 1.7 %, the modal body's 2.9 and 1.5 %, 3.3 and 1.2 %.
 ///
 /// The modal launcher at 50 s: θ 1.1 / 2.9 / 1.5 %, q 6.6 / 3.3 / 1.2 % over 1 / 2 / 3 s
 /// (2026-12-25), since its load quadrature is exact on the vehicle's tables (`load_points`).
