@@ -95,11 +95,8 @@ pub struct Launcher {
     /// Segment holding the IMU, and the IMU in its frame.
     pub imu_segment: usize,
     pub imu_in_segment_m: Vector3<f64>,
-    /// Nozzle mass, centre-of-mass distance aft of the pivot, pitch inertia
-    /// about its centre of mass (the data file's `nozzle` point mass).
-    pub nozzle_mass_kg: f64,
-    pub nozzle_cg_aft_of_pivot_m: f64,
-    pub nozzle_pitch_inertia_kg_m2: f64,
+    /// The nozzle's mass properties.
+    pub nozzle_mass: NozzleMass,
     /// Stiffness-proportional structural damping factor β (c = β k) of the segment chain's
     /// joints, s; 0 for the modal body, whose modes carry their own damping ratios.
     pub beta_s: f64,
@@ -145,13 +142,13 @@ fn segment_of(chain: &SegmentChain, eta_m: f64) -> usize {
     chain.segments.iter().position(|s| eta_m < s.end_m).unwrap_or(chain.segments.len() - 1)
 }
 
-/// The nozzle as the launcher's pitch inertia sees it: mass, centre of mass aft of the pivot,
-/// pitch inertia about its own centre of mass.
-#[derive(Debug, Clone, Copy)]
-struct NozzleMass {
-    mass_kg: f64,
-    cg_aft_of_pivot_m: f64,
-    pitch_inertia_kg_m2: f64,
+/// The nozzle's mass properties (the data file's `nozzle` point mass): mass, centre of mass aft
+/// of the pivot, pitch inertia about its own centre of mass (its roll inertia is taken equal).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NozzleMass {
+    pub mass_kg: f64,
+    pub cg_aft_of_pivot_m: f64,
+    pub pitch_inertia_kg_m2: f64,
 }
 
 /// Where the launcher is one body (the rigid launcher, the modal body's reference body), its
@@ -251,20 +248,19 @@ impl Launcher {
         }
         let mut beam = beam_at(vehicle, t_s).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
         let nozzle_k = nozzle_point_mass(vehicle, &beam)?;
-        let (nozzle_mass_kg, nozzle_cg_aft_of_pivot_m, nozzle_pitch_inertia_kg_m2) = {
+        let nozzle_mass = {
             let p = beam.point_masses[nozzle_k];
-            (p.mass_kg, p.eta_m - vehicle.geometry.pivot_station_m, p.pitch_inertia_kg_m2)
+            NozzleMass {
+                mass_kg: p.mass_kg,
+                cg_aft_of_pivot_m: p.eta_m - vehicle.geometry.pivot_station_m,
+                pitch_inertia_kg_m2: p.pitch_inertia_kg_m2,
+            }
         };
+        let NozzleMass { mass_kg: m_n, cg_aft_of_pivot_m: x_n, pitch_inertia_kg_m2: j_n } = nozzle_mass;
         let mp = vehicle.mass_properties(t_s);
-        let nozzle_roll = nozzle_pitch_inertia_kg_m2;
-        let roll_total = (mp.ixx_kg_m2 - nozzle_roll).max(0.0);
+        let roll_total = (mp.ixx_kg_m2 - j_n).max(0.0);
         let mut chain = discretise(&beam, n_bodies, &[nozzle_k], roll_total, config.rotary_inertia);
-        let nozzle = NozzleMass {
-            mass_kg: nozzle_mass_kg,
-            cg_aft_of_pivot_m: nozzle_cg_aft_of_pivot_m,
-            pitch_inertia_kg_m2: nozzle_pitch_inertia_kg_m2,
-        };
-        carry_data_pitch_inertia(&mut chain.segments, config.rotary_inertia, vehicle, t_s, nozzle)?;
+        carry_data_pitch_inertia(&mut chain.segments, config.rotary_inertia, vehicle, t_s, nozzle_mass)?;
         beam.point_masses.clear();
         let s2 = config.bending_frequency_scale.powi(2);
         chain.joint_stiffness_n_m_rad.iter_mut().for_each(|k| *k *= s2);
@@ -336,15 +332,12 @@ impl Launcher {
             Some(m) => (m.node, Xform::identity()),
             None => (pivot_segment, Xform::translation(pivot_in_segment_m)),
         };
-        let nozzle_inertia = RigidInertia::new(
-            nozzle_mass_kg,
-            Vector3::new(-nozzle_cg_aft_of_pivot_m, 0.0, 0.0),
-            Matrix3::from_diagonal(&Vector3::new(nozzle_roll, nozzle_pitch_inertia_kg_m2, nozzle_pitch_inertia_kg_m2)),
-        );
+        let nozzle_inertia =
+            RigidInertia::new(m_n, Vector3::new(-x_n, 0.0, 0.0), Matrix3::from_diagonal(&Vector3::new(j_n, j_n, j_n)));
         let joint = match config.nozzle {
             NozzleMount::Locked => Joint::fixed(),
             NozzleMount::Gimbal { omega_rad_s, damping_ratio } => {
-                let j = nozzle_pitch_inertia_kg_m2 + nozzle_mass_kg * nozzle_cg_aft_of_pivot_m.powi(2);
+                let j = j_n + m_n * x_n.powi(2);
                 let k = j * omega_rad_s * omega_rad_s;
                 let c = 2.0 * damping_ratio * j * omega_rad_s;
                 Joint::universal(y, z)?.with_spring(SpringDamper {
@@ -370,9 +363,7 @@ impl Launcher {
             pivot_in_segment_m,
             imu_segment,
             imu_in_segment_m,
-            nozzle_mass_kg,
-            nozzle_cg_aft_of_pivot_m,
-            nozzle_pitch_inertia_kg_m2,
+            nozzle_mass,
             beta_s,
             stiffness_profile: [0.0; 3],
             modal,
@@ -391,16 +382,11 @@ impl Launcher {
         vehicle.check_time(t_s)?;
         let fill =
             propellant_fill(vehicle, t_s).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
-        let roll_total = (vehicle.roll_inertia_kg_m2(t_s) - self.nozzle_pitch_inertia_kg_m2).max(0.0);
+        let roll_total = (vehicle.roll_inertia_kg_m2(t_s) - self.nozzle_mass.pitch_inertia_kg_m2).max(0.0);
         let moments: Vec<SegmentMoments> =
             self.moments_dry.iter().zip(&self.moments_full).map(|(d, f)| d.blend(f, fill)).collect();
         let mut segments = segments_from_moments(&moments, roll_total, self.config.rotary_inertia);
-        let nozzle = NozzleMass {
-            mass_kg: self.nozzle_mass_kg,
-            cg_aft_of_pivot_m: self.nozzle_cg_aft_of_pivot_m,
-            pitch_inertia_kg_m2: self.nozzle_pitch_inertia_kg_m2,
-        };
-        carry_data_pitch_inertia(&mut segments, self.config.rotary_inertia, vehicle, t_s, nozzle)?;
+        carry_data_pitch_inertia(&mut segments, self.config.rotary_inertia, vehicle, t_s, self.nozzle_mass)?;
         for (i, s) in segments.iter().enumerate() {
             self.model.set_inertia(i, segment_inertia(s))?;
         }

@@ -13,7 +13,7 @@ pub mod segments;
 
 pub use environment::{Environment, Gust};
 pub use flight::{Flight, FlightOutputs, ImuReading};
-pub use launcher::{Launcher, LauncherConfig, NozzleMount, Structure};
+pub use launcher::{Launcher, LauncherConfig, NozzleMass, NozzleMount, Structure};
 pub use segments::RotaryInertia;
 
 /// Errors of the simulator's vehicle part.

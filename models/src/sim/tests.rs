@@ -140,9 +140,9 @@ fn sim_mass_update_blend_equals_a_fresh_cut_of_the_beam() {
         let mut l = Launcher::build(&v, 0.0, cfg, Vector3::zeros()).unwrap();
         for t in [0.0, 13.7, 55.0, 96.3, 110.0] {
             l.update_mass(&v, t).unwrap();
-            let roll = v.mass_properties(t).ixx_kg_m2 - l.nozzle_pitch_inertia_kg_m2;
+            let roll = v.mass_properties(t).ixx_kg_m2 - l.nozzle_mass.pitch_inertia_kg_m2;
             let beam = crate::flex::beam_at(&v, t).unwrap();
-            let nozzle = beam.point_masses.iter().position(|p| p.mass_kg == l.nozzle_mass_kg).unwrap();
+            let nozzle = beam.point_masses.iter().position(|p| p.mass_kg == l.nozzle_mass.mass_kg).unwrap();
             let fresh = if segments == 1 {
                 Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap().chain.segments
             } else {
