@@ -6,6 +6,11 @@ use std::process::{Command, Output};
 /// `synth report` (its own file: it is long).
 mod report;
 
+/// NaN-propagating extrema, shared with the cross-crate tests of `tests/tests`.
+#[path = "../src/lib.rs"]
+mod shared;
+use shared::{nan_max, nan_min};
+
 fn synth(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_synth")).args(args).output().expect("run synth")
 }
@@ -101,7 +106,7 @@ fn lila3d_csv_and_npz_agree_with_json() {
 fn npz_needs_an_output_file() {
     let o = synth(&["lila3d", "--t", "35", "--p0", "0", "--format", "npz"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("hint:"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--out") && stderr(&o).contains("hint:"), "{}", stderr(&o));
 }
 
 #[test]
@@ -153,7 +158,9 @@ fn bad_vehicle_files_are_refused_with_file_key_and_value() {
     );
     assert_refused(&bad_vehicle("neg", "mass_kg = [1", "mass_kg = [-1"), &["mass_properties.mass_kg[0]", "positive"]);
     assert_refused(&bad_vehicle("order", "t_s = [0.0, 2.0, 5.0", "t_s = [0.0, 5.0, 5.0"), &["mass_properties.t_s[2]"]);
-    assert_refused(&bad_vehicle("missing", "[actuator]", "[actuators]"), &["actuator"]);
+    assert_refused(&bad_vehicle("misspelt-table", "[actuator]", "[actuators]"), &["unknown field `actuators`"]);
+    let actuator = "[actuator]\nnatural_frequency_rad_s = 40.0\ndamping_ratio = 0.7\nmax_deflection_deg = 5.7\nmax_rate_deg_s = 15.0\n";
+    assert_refused(&bad_vehicle("missing-table", actuator, ""), &["missing field `actuator`"]);
 }
 
 #[test]
@@ -169,7 +176,8 @@ fn flight_time_outside_the_data_is_bad_input() {
 fn missing_vehicle_file_is_bad_input() {
     let o = synth(&["--vehicle", "/nonexistent/v.toml", "lila3d", "--t", "55", "--p0", "0"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("/nonexistent/v.toml"));
+    assert!(stderr(&o).contains("/nonexistent/v.toml"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
 }
 
 /// docs/cli.md cannot drift from the program: every command and every flag
@@ -195,7 +203,11 @@ fn docs_cover_every_command_and_flag() {
             if flag == "--help" {
                 continue;
             }
-            assert!(doc.contains(flag), "docs/cli.md does not mention `{flag}` of `synth {c}`");
+            // the flag itself, not a longer one it begins (`--t` in `--t-end`)
+            let whole = doc.match_indices(flag).any(|(i, _)| {
+                doc[i + flag.len()..].chars().next().is_none_or(|ch| !(ch.is_alphanumeric() || ch == '-' || ch == '_'))
+            });
+            assert!(whole, "docs/cli.md does not mention `{flag}` of `synth {c}`");
         }
     }
 }
@@ -275,10 +287,12 @@ fn lqr_prints_the_seed() {
     let o = synth(&["lqr", "--q", "1,2,3"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--q has 3 weights"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
     // A zero input weight is bad input (R must be positive definite), not a numerical failure.
     let o = synth(&["lqr", "--r", "0,0.001"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--r: weight 0 must be finite and positive"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
     assert!(stderr(&o).contains("hint: R weighs the inputs"), "{}", stderr(&o));
 }
 
@@ -344,6 +358,7 @@ fn steps_and_margins_read_what_rmc_writes() {
     }
     let o = synth(&["margins", "--gains", "/nonexistent.gains.toml"]);
     assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent.gains.toml: cannot read"), "{}", stderr(&o));
 }
 
 // ---- synth export ------------------------------------------------------------
@@ -495,6 +510,7 @@ fn compare_with_eval(table: &Path, run: &DriverRun, rate_hz: f64) -> (f64, usize
         let mut ch: Vec<_> = (0..g.inputs.len()).map(|_| synth::export::rolloff::Biquad::new(d)).collect();
         assert_eq!(run.filter.len(), FILTER_SAMPLES);
         for (n, row) in run.filter.iter().enumerate() {
+            assert_eq!(row.len(), g.inputs.len(), "filter sample {n}: one value per channel");
             for (i, (y, f)) in row.iter().zip(ch.iter_mut()).enumerate() {
                 let want = f.step(filter_input(n, i));
                 assert_eq!(y.to_bits(), want.to_bits(), "filter sample {n} channel {i}: {y:e} against {want:e}");
@@ -502,7 +518,7 @@ fn compare_with_eval(table: &Path, run: &DriverRun, rate_hz: f64) -> (f64, usize
         }
         // the step on channel 0 overshoots (ζ = 0.5: 16 %) and settles to 1
         let y0: Vec<f64> = run.filter.iter().map(|r| r[0]).collect();
-        let peak = y0.iter().cloned().fold(0.0, f64::max);
+        let peak = nan_max(y0.iter().copied());
         assert!((peak - 1.163).abs() < 0.01 && (y0[FILTER_SAMPLES - 1] - 1.0).abs() < 1e-6, "{peak}");
     } else {
         assert!(run.filter.is_empty());
@@ -854,7 +870,7 @@ fn export_bad_input_exits_2_and_writes_nothing() {
     // an existing output directory is left as it was
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("keep.txt"), "x").unwrap();
-    for rate in ["nan", "0", "-100"] {
+    for (rate, shown) in [("nan", "NaN"), ("0", "0"), ("-100", "-100")] {
         let o = synth(
             &["export", "--gains", table.to_str().unwrap(), "--lang", "c", "--rate-hz", rate, "--out"]
                 .into_iter()
@@ -862,7 +878,7 @@ fn export_bad_input_exits_2_and_writes_nothing() {
                 .collect::<Vec<_>>(),
         );
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        assert!(stderr(&o).contains("--rate-hz = "), "{}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("--rate-hz = {shown}:")), "{}", stderr(&o));
     }
     let o = synth(
         &["export", "--gains", table.to_str().unwrap(), "--lang", "csv", "--t", "5,nan", "--out"]
@@ -883,6 +899,8 @@ fn export_bad_input_exits_2_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("bad.gains.toml") && e.contains("rolloff.omega_rad_s = -60"), "{e}");
+    let left: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["keep.txt"], "the refused roll-off wrote into {out:?}");
 }
 
 #[test]
@@ -975,7 +993,8 @@ fn mussv_rank_one_real_is_the_closed_form() {
     std::fs::write(&input, serde_json::json!({"m_re": m, "blocks": [[-1, 0], [-1, 0]]}).to_string()).unwrap();
     let o = synth(&["mussv", "--input", input.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("m.json"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("m.json") && stderr(&o).contains("blocks"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
 }
 
 /// With a stiffness uncertainty beside the damping one (ω²(1 + 0.3 δ₁), which cannot
@@ -1017,7 +1036,7 @@ fn mu_margin_branch_and_bound_closes_the_gap_on_two_parameters() {
 }
 
 /// The damping margin of ẍ + 2ζω ẋ + ω² x = c δ ẋ is exact: stable while c δ < 2ζω, so
-/// k_max = 2ζω / c = 2 for ω = 2, ζ = 0.1, c = 0.2.
+/// k_max = 2ζω / c = 2 for ω = 2, ζ = 0.1, c = 0.2: both bounds at 2 to 1e-9.
 #[test]
 fn mu_margin_of_an_oscillator_is_exact() {
     let dir = tmp("mu-margin");
@@ -1031,7 +1050,9 @@ fn mu_margin_of_an_oscillator_is_exact() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let (lo, hi) = (v["k_max_lower"].as_f64().unwrap(), v["k_max_upper"].as_f64().unwrap());
-    assert!(lo <= 2.0 * (1.0 + 1e-6) && hi >= 2.0 * (1.0 - 1e-6) && hi - lo < 0.05, "[{lo}, {hi}]");
+    // measured [1.9999999999999987, 2] (2026-12-25)
+    assert!(lo <= 2.0 * (1.0 + 1e-12) && hi >= 2.0 * (1.0 - 1e-12), "[{lo}, {hi}]");
+    assert!((lo - 2.0).abs() < 1e-9 && (hi - 2.0).abs() < 1e-9, "[{lo}, {hi}]");
     assert!((v["critical_frequency"].as_f64().unwrap() - 2.0).abs() < 0.05, "{v}");
     assert!(!v["mu_curve"].as_array().unwrap().is_empty());
     // Δ of two rows on a one-input, one-output system: refused by the key, not a panic
@@ -1065,6 +1086,7 @@ fn mu_bad_uncertainty_is_bad_input_and_writes_nothing() {
     let o =
         synth(&["mu", "--gains", table.to_str().unwrap(), "--uncertain", "cna=nan", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cna") && stderr(&o).to_lowercase().contains("nan"), "{}", stderr(&o));
     assert!(!out.exists());
     for tol in ["nan", "2"] {
         let o = synth(&["mu", "--gains", table.to_str().unwrap(), "--rank-tol", tol, "--out", out.to_str().unwrap()]);
@@ -1124,8 +1146,8 @@ fn validate_rigid_nominal_run_writes_metrics_history_and_figures() {
     assert_eq!(csv.lines().count(), 1 + 551, "11 s every 0.02 s");
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-    let max_err = rows.iter().map(|r| r[col("theta_err_deg")].hypot(r[col("psi_err_deg")])).fold(0.0, f64::max);
-    let max_defl = rows.iter().map(|r| r[col("delta_deg")].hypot(r[col("eps_deg")])).fold(0.0, f64::max);
+    let max_err = nan_max(rows.iter().map(|r| r[col("theta_err_deg")].hypot(r[col("psi_err_deg")])));
+    let max_defl = nan_max(rows.iter().map(|r| r[col("delta_deg")].hypot(r[col("eps_deg")])));
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     let run = &m["runs"][0];
@@ -1133,8 +1155,9 @@ fn validate_rigid_nominal_run_writes_metrics_history_and_figures() {
     let f = &run["figures_of_merit"];
     assert!((f["max_angular_error_deg"].as_f64().unwrap() - max_err).abs() < 1e-4, "{f} vs {max_err}");
     assert!((f["max_deflection_deg"].as_f64().unwrap() - max_defl).abs() < 1e-4, "{f} vs {max_defl}");
-    // the rigid design tracks the pitch programme: measured 0.413 deg (2026-12-24)
-    assert!(max_err < 1.0, "{max_err}");
+    // the rigid design tracks the pitch programme: measured 0.413 deg (2026-12-24 and, with the
+    // exact load quadrature, 2026-12-25; over 1 to 12 s the aerodynamic load is small)
+    assert!(max_err < 0.5, "{max_err}");
     assert!(max_defl <= 5.7 + 1e-9);
     assert!(run["indexes"]["consumption"].as_f64().unwrap() > 0.0);
 }
@@ -1317,6 +1340,7 @@ fn validate_bad_scenario_exits_2_and_writes_nothing() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no bundled scenario 9 (0 to 8)"), "{}", stderr(&o));
     assert!(!out.exists());
     // an integration step out of range, or one that does not divide the flight-software period
     for (step, rate, needle) in [
@@ -1426,11 +1450,14 @@ fn compare_writes_table_map_and_figures_reproducibly() {
     assert_eq!(json["measurement_noise"]["seed"], 1);
     let aps = json["autopilots"].as_array().unwrap();
     assert_eq!(aps.iter().map(|a| a["autopilot"].as_str().unwrap()).collect::<Vec<_>>(), ["rmc", "nflc"]);
-    for (a, map) in aps.iter().zip(json["ivc_map"].as_array().unwrap()) {
+    let maps = json["ivc_map"].as_array().unwrap();
+    assert_eq!(maps.len(), aps.len(), "one map series per autopilot");
+    for (a, map) in aps.iter().zip(maps) {
         let runs = a["runs"].as_array().unwrap();
         assert_eq!(runs.len(), 9);
         let points = map["points"].as_array().unwrap();
         let flown: Vec<_> = runs.iter().filter(|r| r["status"] == "ok").collect();
+        assert!(!flown.is_empty(), "{}: no run flew", a["autopilot"]);
         assert_eq!(points.len(), flown.len());
         for (p, r) in points.iter().zip(flown) {
             assert_eq!(p["run"], r["scenario"]);
@@ -1487,37 +1514,13 @@ fn compare_writes_table_map_and_figures_reproducibly() {
     assert_ne!(json["autopilots"][0]["runs"], m["runs"], "the noise changes the numbers");
 }
 
-/// Elements balanced and properly nested, one root `<svg>`, attributes
-/// quoted: the well-formedness a parser needs (no XML crate in the tree).
+/// Well-formed XML (roxmltree's parser, as `report.rs` uses) with an `<svg>` root that draws
+/// something.
 fn assert_well_formed_svg(svg: &str, name: &str) {
-    let mut stack: Vec<String> = Vec::new();
-    let mut roots = 0;
-    let mut rest = svg;
-    while let Some(i) = rest.find('<') {
-        rest = &rest[i + 1..];
-        let end = rest.find('>').unwrap_or_else(|| panic!("{name}: unclosed tag"));
-        let tag = &rest[..end];
-        rest = &rest[end + 1..];
-        if tag.starts_with('?') || tag.starts_with('!') {
-            continue;
-        }
-        assert_eq!(tag.matches('"').count() % 2, 0, "{name}: unbalanced quotes in <{tag}>");
-        if let Some(closing) = tag.strip_prefix('/') {
-            let open = stack.pop().unwrap_or_else(|| panic!("{name}: </{closing}> closes nothing"));
-            assert_eq!(open, closing.trim(), "{name}: </{closing}> closes <{open}>");
-        } else {
-            let elem = tag.split_whitespace().next().unwrap_or("").trim_end_matches('/').to_string();
-            if stack.is_empty() {
-                roots += 1;
-                assert_eq!(elem, "svg", "{name}: root element");
-            }
-            if !tag.ends_with('/') {
-                stack.push(elem);
-            }
-        }
-    }
-    assert!(stack.is_empty(), "{name}: unclosed {stack:?}");
-    assert_eq!(roots, 1, "{name}");
+    let doc = roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("{name}: not well-formed: {e}"));
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "svg", "{name}: root element");
+    assert!(root.descendants().filter(|n| n.is_element()).count() > 10, "{name}: nearly empty");
 }
 
 /// A bad --t-end or a missing gain table exits 2, names the value or the
@@ -1534,8 +1537,11 @@ fn compare_bad_input_exits_2_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("/nonexistent/x.gains.toml"), "{}", stderr(&o));
     assert!(!out.exists());
-    let o = synth(&["compare", "--gains", "g.toml", "--rigid", "--flex"]);
-    assert_eq!(o.status.code(), Some(2));
+    // two plants at once: refused by the parser, before the table is read
+    let o = synth(&["compare", "--gains", table, "--rigid", "--flex", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
+    assert!(!out.exists());
 }
 
 // ---- synth validate --monte-carlo, synth merge --------------------------------
@@ -1598,8 +1604,13 @@ fn monte_carlo_shards_merge_to_the_whole_campaign_and_runs_replay() {
     assert_eq!(stat["figure"], "max TVC deg");
     let mean = tvc.iter().sum::<f64>() / 5.0;
     assert!((stat["mean"].as_f64().unwrap() - mean).abs() <= 1e-12 * mean);
-    let worst = tvc.iter().cloned().fold(f64::MIN, f64::max);
+    let worst = nan_max(tvc.iter().copied());
     assert_eq!(stat["worst"].as_f64().unwrap(), worst);
+    // the worst run's index and seed are those of the run that has the worst value
+    let index = stat["worst_index"].as_u64().unwrap() as usize;
+    assert_eq!(tvc[index], worst, "run {index} is not the worst");
+    assert_eq!(runs[index]["index"].as_u64(), Some(index as u64));
+    assert_eq!(runs[index]["seed"], stat["worst_seed"]);
     // The dispersions differ between runs.
     let aero: Vec<f64> = runs.iter().map(|r| r["scenario"]["aero_scale"].as_f64().unwrap()).collect();
     assert!(aero.windows(2).all(|w| w[0] != w[1]), "{aero:?}");
@@ -1624,7 +1635,6 @@ fn monte_carlo_shards_merge_to_the_whole_campaign_and_runs_replay() {
     assert!(o.status.success(), "{}", stderr(&o));
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(replay.join("metrics.json")).unwrap()).unwrap();
-    let index = stat["worst_index"].as_u64().unwrap() as usize;
     assert_eq!(m["runs"][0]["figures_of_merit"], runs[index]["figures_of_merit"]);
     assert!(replay.join("run0.csv").exists());
 }

@@ -6,7 +6,7 @@ use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use super::{gains_dir, stderr, synth, tmp};
+use super::{gains_dir, nan_max, nan_min, stderr, synth, tmp};
 
 /// The section headings every report has, in order.
 const HEADINGS: [&str; 7] = [
@@ -224,13 +224,11 @@ fn report_highlights_the_worst_margins_that_synth_margins_computes() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let models = v["models"].as_array().unwrap();
     assert_eq!(models.len(), 6);
-    let worst_disk = models.iter().map(|m| m["disk_alpha_multiloop"].as_f64().unwrap()).fold(f64::INFINITY, f64::min);
+    let worst_disk = nan_min(models.iter().map(|m| m["disk_alpha_multiloop"].as_f64().unwrap()));
     // the lower gain margin (dB, ≤ 0) nearest 0 is the worst; this table has no upper one
-    let worst_lower = models
-        .iter()
-        .flat_map(|m| m["loops"].as_array().unwrap().iter())
-        .filter_map(|l| l["gm_lower_db"].as_f64())
-        .fold(f64::NEG_INFINITY, f64::max);
+    let loops: Vec<&serde_json::Value> = models.iter().flat_map(|m| m["loops"].as_array().unwrap().iter()).collect();
+    assert!(loops.iter().all(|l| l["gm_upper_db"].is_null()), "an upper gain margin: the worst is then another");
+    let worst_lower = nan_max(loops.iter().filter_map(|l| l["gm_lower_db"].as_f64()));
     assert!(worst_lower.is_finite() && worst_lower < 0.0, "{worst_lower}");
     // the rigid margin table is the first table after the margins heading
     let margins = &html[html.find("<section id=\"margins\"").unwrap()..];
@@ -242,12 +240,15 @@ fn report_highlights_the_worst_margins_that_synth_margins_computes() {
     // and nothing better than the worst is highlighted in the multi-loop column: the
     // cells of that column (the 10th, multi-loop disk α at the input) that are highlighted all
     // show the worst value
+    let mut highlighted = 0;
     for row in rigid.split("<tr>").skip(2) {
         let cells: Vec<&str> = row.split("<td").skip(1).collect();
         if cells[9].contains("worst") {
             assert!(cells[9].contains(&format!(">{worst_disk:.3}<")), "{row}");
+            highlighted += 1;
         }
     }
+    assert!(highlighted >= 1, "no multi-loop disk margin highlighted: {rigid}");
 }
 
 #[test]
@@ -305,7 +306,8 @@ fn report_bad_inputs_exit_2_name_the_file_and_key_and_write_nothing() {
     std::fs::write(&bad_mu, mu.to_string()).unwrap();
     let o = run(g, &["--mu", bad_mu.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("models[0].status") && stderr(&o).contains("missing"), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("bad-mu.json") && e.contains("models[0].status") && e.contains("missing"), "{e}");
     // a validation file that is not JSON, and one that is missing
     let bad_val = dir.join("metrics.json");
     std::fs::write(&bad_val, "{\"runs\": [").unwrap();

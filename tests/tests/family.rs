@@ -6,6 +6,7 @@
 use models::grid::default_times_s;
 use models::{design_model, Kind, ModelGrid, Trajectory, Vehicle};
 use num_complex::Complex64;
+use synth_tests::{nan_max, nan_min};
 
 fn sorted(mut p: Vec<Complex64>) -> Vec<Complex64> {
     p.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
@@ -20,7 +21,8 @@ fn rigid_poles_keep_their_real_parts_and_gain_imaginary_parts() {
     let grid = ModelGrid::build(&v, &tr, &default_times_s(), &p0, Kind::Rigid).unwrap();
     for (it, t) in grid.t_s.iter().enumerate() {
         let base = sorted(grid.get(it, 0).ss.poles().unwrap());
-        let scale = base.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let scale = nan_max(base.iter().map(|z| z.norm()));
+        assert!(scale.is_finite() && scale > 0.0, "T={t}: poles {base:?}");
         let mut last_im = 0.0;
         for (ip, p) in p0.iter().enumerate().skip(1) {
             let poles = sorted(grid.get(it, ip).ss.poles().unwrap());
@@ -42,15 +44,16 @@ fn rigid_poles_keep_their_real_parts_and_gain_imaginary_parts() {
                 }
             }
             // the aerodynamically unstable pole (largest real part) gains an
-            // imaginary part of the order of the roll rate, growing with it
+            // imaginary part of the order of the roll rate, within 10 % of it, growing with it
             let unstable = poles.iter().max_by(|a, b| a.re.total_cmp(&b.re)).unwrap();
             let im = unstable.im.abs();
             assert!(im >= last_im, "T={t} P0={p}: imaginary part {im} fell from {last_im}");
             let p_rad = p.to_radians();
             // (from 10 deg/s on: below, the coupling is smaller than the
             // split between the pitch and yaw poles that gravity causes)
+            // (measured 0.986 to 1.049 times P0, 2026-12-25)
             if *t > 10.0 && *p >= 10.0 {
-                assert!(im > 0.5 * p_rad && im < 1.5 * p_rad, "T={t} P0={p}: {im} rad/s vs P0 {p_rad}");
+                assert!(im > 0.9 * p_rad && im < 1.1 * p_rad, "T={t} P0={p}: {im} rad/s vs P0 {p_rad}");
             }
             last_im = im;
         }
@@ -65,8 +68,12 @@ fn actuator_and_elastic_poles_are_insensitive_to_roll_rate() {
     for it in 0..3 {
         let base = grid.get(it, 0).ss.poles().unwrap();
         let rolled = grid.get(it, 1).ss.poles().unwrap();
-        for a in base.iter().filter(|z| z.norm() > 10.0) {
-            let nearest = rolled.iter().map(|b| (a - b).norm()).fold(f64::INFINITY, f64::min);
+        assert!(base.iter().chain(&rolled).all(|z| z.re.is_finite() && z.im.is_finite()), "T={}", grid.t_s[it]);
+        let fast: Vec<_> = base.iter().filter(|z| z.norm() > 10.0).collect();
+        // the actuator pair and the twelve elastic poles at least (three modes per plane)
+        assert!(fast.len() >= 14, "T={}: {} poles above 10 rad/s", grid.t_s[it], fast.len());
+        for a in fast {
+            let nearest = nan_min(rolled.iter().map(|b| (a - b).norm()));
             assert!(nearest < 0.01 * a.norm(), "T={}: pole {a} moved by {nearest}", grid.t_s[it]);
         }
     }
@@ -89,13 +96,14 @@ fn design_model_integrates_the_measured_angles() {
             assert_eq!(d.a[(ip, jd)], m.ss.c[(psi, j)]);
         }
         // two integrators add two poles at the origin
-        let zeros = d.poles().unwrap().iter().filter(|z| z.norm() < 1e-9).count();
-        assert!(zeros >= 2, "{kind:?}: {zeros} poles at 0");
+        let at_origin = |p: Vec<Complex64>| p.iter().filter(|z| z.norm() < 1e-9).count();
+        let (zeros, base_zeros) = (at_origin(d.poles().unwrap()), at_origin(m.ss.poles().unwrap()));
+        assert_eq!(zeros, base_zeros + 2, "{kind:?}: {zeros} poles at 0, {base_zeros} before the integrators");
     }
 }
 
 /// The progress hook of a grid build is called once per flight time, and the models are those of
-/// the plain build, bit for bit.
+/// the plain build, bit for bit (A, B, C, D and the names).
 #[test]
 fn grid_build_reports_each_flight_time_once() {
     let v = Vehicle::embedded().unwrap();
@@ -108,8 +116,9 @@ fn grid_build_reports_each_flight_time_once() {
     .unwrap();
     assert_eq!(ticks.into_inner(), t.len());
     let plain = ModelGrid::build(&v, &tr, &t, &p0, Kind::Rigid).unwrap();
+    assert_eq!(grid.models.len(), plain.models.len());
     for (a, b) in grid.models.iter().zip(&plain.models) {
-        assert_eq!(a.ss.a, b.ss.a);
-        assert_eq!(a.ss.b, b.ss.b);
+        assert_eq!((&a.ss.a, &a.ss.b, &a.ss.c, &a.ss.d), (&b.ss.a, &b.ss.b, &b.ss.c, &b.ss.d));
+        assert_eq!((&a.ss.states, &a.ss.inputs, &a.ss.outputs), (&b.ss.states, &b.ss.inputs, &b.ss.outputs));
     }
 }

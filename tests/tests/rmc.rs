@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use models::{Trajectory, Vehicle};
 use synth::design_file::Design;
 use synth::rmc::{design_plant, gain_matrix, run};
+use synth_tests::{nan_max, nan_min};
 
 fn design(name: &str, v: &Vehicle) -> Design {
     let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../gains")).join(format!("{name}.toml"));
@@ -75,8 +76,7 @@ fn final_table_is_assigned_with_its_rolloff_and_holds_the_flexible_models() {
         let k = gain_matrix(&fin.gains, tm.p0_deg_s, tm.t_s);
         let ev = (&plant.a + &plant.b * &k * &plant.c).eigenvalues().unwrap();
         for w in &tm.wanted {
-            let e =
-                ev.iter().map(|z| ((z.re - w.re).powi(2) + (z.im - w.im).powi(2)).sqrt()).fold(f64::INFINITY, f64::min);
+            let e = nan_min(ev.iter().map(|z| ((z.re - w.re).powi(2) + (z.im - w.im).powi(2)).sqrt()));
             assert!(e <= 1e-8 * w.norm(), "({} s, {} deg/s): {w} missed by {e:e}", tm.t_s, tm.p0_deg_s);
         }
     }
@@ -84,12 +84,7 @@ fn final_table_is_assigned_with_its_rolloff_and_holds_the_flexible_models() {
         let lila = models::lila3d(&v, &t, t_s, p0, models::Kind::Flexible).unwrap();
         let plant = synth::rmc::analysed_plant(g, &lila);
         let k = gain_matrix(g, p0, t_s);
-        (&plant.a + &plant.b * &k * &plant.c)
-            .eigenvalues()
-            .unwrap()
-            .iter()
-            .map(|z| z.re)
-            .fold(f64::NEG_INFINITY, f64::max)
+        nan_max((&plant.a + &plant.b * &k * &plant.c).eigenvalues().unwrap().iter().map(|z| z.re))
     };
     for (t_s, p0) in [(35.0, -30.0), (55.0, 20.0), (75.0, 30.0), (95.0, -30.0)] {
         let r = flexible_max_real(&fin.gains, t_s, p0);
@@ -129,6 +124,7 @@ fn off_grid_models_behave_like_their_neighbours() {
         );
         // the settling time (a first passage into the 5 % band) does not interpolate; it stays
         // within half a second of the range its neighbours span
+        assert!(mid.theta.settling_time_s.is_some(), "{ts} {p0}: θ does not settle");
         let st = |m: &synth::closed_loop::ClosedLoopMetrics| m.theta.settling_time_s.unwrap_or(99.0);
         assert!(
             st(&mid) >= st(&a).min(st(&b)) - 0.5 && st(&mid) <= st(&a).max(st(&b)) + 0.5,
@@ -143,8 +139,10 @@ fn off_grid_models_behave_like_their_neighbours() {
 /// The (Mu-µ) iteration with the real-µ criterion (gains/final_mu.toml), on the part of the grid
 /// where the Step 3 table is least robust (T = 65, 75 s; P0 = ±30 deg/s): step B.1 finds a
 /// model with k_max < 1 and its critical triplet (the drift pair the worst parameters carry onto
-/// the axis); steps are accepted on the real-µ criterion, and the iteration ends with every model
-/// at k_max ≥ 1 while the three design-file models keep the eigenvalues Step 3 assigned (checked
+/// the axis); steps are accepted on the real-µ criterion, and the iteration ends with every
+/// model's k_max upper bound (the margin of the destabilising perturbation found, which the
+/// criterion judges) at or above 1 while the three design-file models keep the eigenvalues Step 3
+/// assigned (checked
 /// on fresh eigenvalues of the final gains). The models the iteration adds are assigned on their
 /// analysed plants (roll-off in the loop) and are not re-checked here; an accepted step lowers
 /// the grid's total violation, not necessarily the smallest k_max of each step.
@@ -158,13 +156,13 @@ fn mu_iteration_raises_the_robust_margin_and_keeps_the_treated_eigenvalues() {
     initial.max_iterations = 0;
     let before = run(&initial, &v, &t).unwrap();
     let k_min = |g: &[synth::closed_loop::ClosedLoopMetrics]| {
-        g.iter().map(|m| m.mu.as_ref().unwrap().k_max_upper.unwrap_or(f64::INFINITY)).fold(f64::INFINITY, f64::min)
+        nan_min(g.iter().map(|m| m.mu.as_ref().unwrap().k_max_upper.unwrap_or(f64::INFINITY)))
     };
     let out = run(&d, &v, &t).unwrap();
     for l in &out.log {
         println!("{l}");
     }
-    println!("smallest k_max: {:.4} -> {:.4}", k_min(&before.grid), k_min(&out.grid));
+    println!("smallest k_max upper bound: {:.4} -> {:.4}", k_min(&before.grid), k_min(&out.grid));
     assert!(k_min(&before.grid) < 1.0, "the Step 3 table is not robust there: {}", k_min(&before.grid));
     let accepted: Vec<_> = out.iterations.iter().filter(|s| s.outcome.contains("accepted")).collect();
     assert!(!accepted.is_empty(), "{:?}", out.iterations);
@@ -179,8 +177,7 @@ fn mu_iteration_raises_the_robust_margin_and_keeps_the_treated_eigenvalues() {
         let k = gain_matrix(&out.gains, p0, t_s);
         let ev = (&plant.a + &plant.b * &k * &plant.c).eigenvalues().unwrap();
         for w in &tm.wanted {
-            let d =
-                ev.iter().map(|z| ((z.re - w.re).powi(2) + (z.im - w.im).powi(2)).sqrt()).fold(f64::INFINITY, f64::min);
+            let d = nan_min(ev.iter().map(|z| ((z.re - w.re).powi(2) + (z.im - w.im).powi(2)).sqrt()));
             assert!(d <= 1e-6 * w.norm(), "({t_s} s, {p0} deg/s): {w} missed by {d:e}");
         }
     }
@@ -189,7 +186,8 @@ fn mu_iteration_raises_the_robust_margin_and_keeps_the_treated_eigenvalues() {
 
 /// `[spec] damping_min_frequency_rad_s` keeps the slow drift pair out of the damping floor: the
 /// damping judged is the smallest over the poles at or above that natural frequency, recomputed
-/// here from the poles each grid model reports, and the specification follows it.
+/// here from the poles each grid model reports, and the specification follows it: a model meets
+/// it exactly when it is stable, that damping reaches the floor and the step-response limits hold.
 #[test]
 fn damping_floor_applies_above_its_frequency() {
     let (v, t) = setup();
@@ -200,10 +198,16 @@ fn damping_floor_applies_above_its_frequency() {
     d.spec.min_damping = 0.1;
     d.spec.damping_min_frequency_rad_s = 0.6;
     let out = run(&d, &v, &t).unwrap();
+    // the floor judged above the frequency lets a model meet the specification with its drift
+    // pair below it: measured (55 s, 30 deg/s), damping 0.067 overall, 0.617 above 0.6 rad/s
+    assert!(
+        out.grid.iter().any(|m| m.p0_deg_s != 0.0 && m.min_damping < 0.1 && m.meets_spec),
+        "no rolling model meets the specification with its drift pair below the floor"
+    );
     for m in &out.grid {
         let zeta = |p: &[f64; 2]| -p[0] / p[0].hypot(p[1]);
-        let all = m.poles.iter().map(zeta).fold(f64::INFINITY, f64::min);
-        let above = m.poles.iter().filter(|p| p[0].hypot(p[1]) >= 0.6).map(zeta).fold(f64::INFINITY, f64::min);
+        let all = nan_min(m.poles.iter().map(zeta));
+        let above = nan_min(m.poles.iter().filter(|p| p[0].hypot(p[1]) >= 0.6).map(zeta));
         assert!((m.min_damping - all).abs() < 1e-12 && (m.min_damping_spec - above).abs() < 1e-12, "{m:?}");
         // rolling, the drift pair (at ±j·P0, 0.52 rad/s at 30 deg/s) is below 0.6 rad/s and
         // the least damped; at P0 = 0 the drift poles are real
@@ -214,18 +218,14 @@ fn damping_floor_applies_above_its_frequency() {
             m.min_damping,
             m.min_damping_spec
         );
-        if !m.meets_spec {
-            assert!(
-                m.min_damping_spec < 0.1
-                    || m.coupling_theta_to_psi > d.spec.coupling
-                    || m.coupling_psi_to_theta > d.spec.coupling
-                    || m.theta.settling_time_s.is_none_or(|s| s > d.spec.settling_s)
-                    || m.psi.settling_time_s.is_none_or(|s| s > d.spec.settling_s)
-                    || m.theta.overshoot_pct > d.spec.overshoot_pct
-                    || m.psi.overshoot_pct > d.spec.overshoot_pct,
-                "{m:?}"
-            );
-        }
+        let violated = m.min_damping_spec < 0.1
+            || m.coupling_theta_to_psi > d.spec.coupling
+            || m.coupling_psi_to_theta > d.spec.coupling
+            || m.theta.settling_time_s.is_none_or(|s| s > d.spec.settling_s)
+            || m.psi.settling_time_s.is_none_or(|s| s > d.spec.settling_s)
+            || m.theta.overshoot_pct > d.spec.overshoot_pct
+            || m.psi.overshoot_pct > d.spec.overshoot_pct;
+        assert_eq!(m.meets_spec, m.stable && !violated, "{m:?}");
     }
 }
 
@@ -250,7 +250,8 @@ fn the_mirrored_table_gives_the_same_loops_at_opposite_roll_rates() {
         ev
     };
     let distance = |a: &[(f64, f64)], b: &[(f64, f64)]| {
-        a.iter().zip(b).map(|(x, y)| ((x.0 - y.0).hypot(x.1 - y.1)) / x.0.hypot(x.1).max(1.0)).fold(0.0, f64::max)
+        assert_eq!(a.len(), b.len());
+        nan_max(a.iter().zip(b).map(|(x, y)| ((x.0 - y.0).hypot(x.1 - y.1)) / x.0.hypot(x.1).max(1.0)))
     };
     for (t_s, p0, kind) in [
         (15.0, 30.0, models::Kind::Rigid),
@@ -280,13 +281,13 @@ fn final_table_meets_the_damping_floor_and_the_coupling_limit_on_the_grid() {
     let coupling = |m: &synth::closed_loop::ClosedLoopMetrics| m.coupling_theta_to_psi.max(m.coupling_psi_to_theta);
     for m in &fin.grid {
         assert!(m.stable, "({} s, {} deg/s)", m.t_s, m.p0_deg_s);
-        let zeta = m
-            .poles
-            .iter()
-            .map(|p| (p[0].hypot(p[1]), -p[0] / p[0].hypot(p[1])))
-            .filter(|(w, _)| *w >= 0.6)
-            .map(|(_, z)| z)
-            .fold(f64::INFINITY, f64::min);
+        let zeta = nan_min(
+            m.poles
+                .iter()
+                .map(|p| (p[0].hypot(p[1]), -p[0] / p[0].hypot(p[1])))
+                .filter(|(w, _)| *w >= 0.6)
+                .map(|(_, z)| z),
+        );
         assert!(zeta >= 0.3, "({} s, {} deg/s): damping {zeta} above 0.6 rad/s", m.t_s, m.p0_deg_s);
         let p0_rad_s = m.p0_deg_s.abs().to_radians();
         for p in m.poles.iter().filter(|p| -p[0] / p[0].hypot(p[1]) < 0.3) {
@@ -300,6 +301,6 @@ fn final_table_meets_the_damping_floor_and_the_coupling_limit_on_the_grid() {
         }
         assert!(coupling(m) <= 0.10, "({} s, {} deg/s): coupling {}", m.t_s, m.p0_deg_s, coupling(m));
     }
-    let worst = fin.grid.iter().map(coupling).fold(0.0, f64::max);
+    let worst = nan_max(fin.grid.iter().map(coupling));
     println!("final.toml: worst coupling {worst:.4}");
 }
