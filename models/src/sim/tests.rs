@@ -202,6 +202,62 @@ fn run_frozen(
     out
 }
 
+/// The step response of `ẋ = A x + b` from rest (RK4, 1 ms), sampled every 10 ms as
+/// (t, y₀, y₁) with `y_k = c_k · x + d_k`.
+fn linear_step_response(a: &[Vec<f64>], b: &[f64], c: [&[f64]; 2], d: [f64; 2], duration_s: f64) -> Vec<[f64; 3]> {
+    let n = b.len();
+    let f = |x: &[f64]| -> Vec<f64> {
+        (0..n).map(|i| a[i].iter().zip(x).map(|(p, q)| p * q).sum::<f64>() + b[i]).collect()
+    };
+    let y = |x: &[f64], k: usize| c[k].iter().zip(x).map(|(p, q)| p * q).sum::<f64>() + d[k];
+    let (h, steps) = (1e-3, (duration_s / 1e-3).round() as usize);
+    let mut x = vec![0.0; n];
+    let mut out = Vec::new();
+    for k in 0..=steps {
+        if k % 10 == 0 {
+            out.push([k as f64 * h, y(&x, 0), y(&x, 1)]);
+        }
+        let k1 = f(&x);
+        let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, b)| a + 0.5 * h * b).collect();
+        let k2 = f(&x2);
+        let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, b)| a + 0.5 * h * b).collect();
+        let k3 = f(&x3);
+        let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, b)| a + h * b).collect();
+        let k4 = f(&x4);
+        for i in 0..n {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    out
+}
+
+/// The simulator's step response (`stepped − base`, samples of [`run_frozen`]) against the linear
+/// one: per output (θ, q) and window (1, 2, 3 s), the largest |sim − lin| relative to the linear
+/// response's peak over the window.
+fn step_errors(
+    label: &str,
+    base: &[[f64; 3]],
+    stepped: &[[f64; 3]],
+    lin: &[[f64; 3]],
+) -> std::collections::HashMap<(&'static str, usize), f64> {
+    let mut err_of = std::collections::HashMap::new();
+    for (c, name) in [(1, "theta"), (2, "q")] {
+        for window_s in [1, 2, 3] {
+            let n_w = lin.iter().filter(|s| s[0] <= window_s as f64 + 1e-9).count();
+            let peak = nan_max(lin[..n_w].iter().map(|s| s[c].abs()));
+            let err = nan_max(
+                base[..n_w].iter().zip(&stepped[..n_w]).zip(&lin[..n_w]).map(|((b, s), l)| (s[c] - b[c] - l[c]).abs()),
+            );
+            println!(
+                "{label}, {name} over {window_s} s: linear peak {peak:e}, max |sim - lin| / peak {:.4}",
+                err / peak
+            );
+            err_of.insert((name, window_s), err / peak);
+        }
+    }
+    err_of
+}
+
 /// The simulator's response to a 0.1 deg commanded nozzle step, at a frozen flight time with the
 /// mass held, against the flexible LILA3D model's: θ and q at the IMU, as the difference of two
 /// simulator runs (with and without the step, same initial state), against the linear model's
@@ -246,51 +302,15 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
         let lin = lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss;
         let n = lin.a.nrows();
         let iu = lin.inputs.iter().position(|s| s == "delta_c").unwrap();
-        let (ith, iq) = (
-            lin.outputs.iter().position(|s| s == "theta").unwrap(),
-            lin.outputs.iter().position(|s| s == "q").unwrap(),
-        );
-        let f = |x: &[f64]| -> Vec<f64> {
-            (0..n).map(|i| (0..n).map(|j| lin.a[(i, j)] * x[j]).sum::<f64>() + lin.b[(i, iu)] * step).collect()
-        };
-        let y = |x: &[f64], o: usize| (0..n).map(|j| lin.c[(o, j)] * x[j]).sum::<f64>() + lin.d[(o, iu)] * step;
-        let mut x = vec![0.0; n];
-        let h = 1e-3;
-        let mut lin_out = Vec::new();
-        for k in 0..=3000 {
-            if k % 10 == 0 {
-                lin_out.push([k as f64 * h, y(&x, ith), y(&x, iq)]);
-            }
-            let k1 = f(&x);
-            let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, b)| a + 0.5 * h * b).collect();
-            let k2 = f(&x2);
-            let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, b)| a + 0.5 * h * b).collect();
-            let k3 = f(&x3);
-            let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, b)| a + h * b).collect();
-            let k4 = f(&x4);
-            for i in 0..n {
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-        }
-        let mut err_of = std::collections::HashMap::new();
-        for (c, name) in [(1, "theta"), (2, "q")] {
-            for window_s in [1.0, 2.0, 3.0] {
-                let n_w = lin_out.iter().filter(|s| s[0] <= window_s + 1e-9).count();
-                let peak = nan_max(lin_out[..n_w].iter().map(|s| s[c].abs()));
-                let err = nan_max(
-                    base[..n_w]
-                        .iter()
-                        .zip(&stepped[..n_w])
-                        .zip(&lin_out[..n_w])
-                        .map(|((b, s), l)| (s[c] - b[c] - l[c]).abs()),
-                );
-                println!(
-                    "{segments} segments ({structure:?}), T = {t0} s, {name} over {window_s} s: linear peak {peak:e}, max |sim - lin| / peak {:.4}",
-                    err / peak
-                );
-                err_of.insert((name, window_s as usize), err / peak);
-            }
-        }
+        let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
+        let (ith, iq) = (out("theta"), out("q"));
+        let a: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| lin.a[(i, j)]).collect()).collect();
+        let b: Vec<f64> = (0..n).map(|i| lin.b[(i, iu)] * step).collect();
+        let c = [ith, iq].map(|o| (0..n).map(|j| lin.c[(o, j)]).collect::<Vec<f64>>());
+        let lin_out =
+            linear_step_response(&a, &b, [&c[0], &c[1]], [lin.d[(ith, iu)] * step, lin.d[(iq, iu)] * step], 3.0);
+        let err_of =
+            step_errors(&format!("{segments} segments ({structure:?}), T = {t0} s"), &base, &stepped, &lin_out);
         if t0 == 50.0 {
             for w in [2, 3] {
                 assert!(
@@ -303,6 +323,63 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
             assert!(err_of[&("theta", 3)] < 0.10, "{err_of:?}");
             assert!(err_of[&("q", 3)] < 0.20, "{err_of:?}");
         }
+    }
+}
+
+/// The rigid launcher (`--rigid`, one body) against the rigid LILA3D model at T = 50 s: the same
+/// 0.1 deg commanded nozzle step, the linear model driven through the data file's second-order
+/// actuator (Eq. 3-14: δ̈ = ω²(δ_c − δ) − 2ζω δ̇, ω = 40 rad/s, ζ = 0.7), which the rigid LILA3D
+/// takes as its input. The simulator keeps what that cascade lacks: the nozzle's 15 Hz servo
+/// mode and its inertia (tail-wags-dog).
+///
+/// Measured 2026-12-25: θ 2.1 / 4.2 / 9.7 %, q 2.0 / 6.2 / 13.9 % over 1 / 2 / 3 s (the same with
+/// a 0.01 deg step: not the large angles). Held to 5 % in θ and 7 % in q over 2 s, 11 % and 15 %
+/// over 3 s. With the three Gauss points per whole segment of before that day, across the load
+/// distribution's kinks, the same test gives θ 13.2 / 23.5 % and q 19.1 / 27.6 % over 2 / 3 s,
+/// and fails. The rest of the gap is not established: the rigid and the 20-segment launchers
+/// carry the same aerodynamic loads at the same rigid-body state (force and moment derivatives
+/// equal to the digits printed, and within 0.2 % of LILA3D's M_w), their thrust-only responses
+/// are within 1.6 % of each other at 1 s, and the chain meets the flexible LILA3D to 1.2 % and
+/// 1.7 % over 3 s (`sim_nozzle_step_matches_flexible_lila3d`), where this launcher is 9.7 and
+/// 13.9 % off the rigid one.
+#[test]
+fn sim_rigid_nozzle_step_matches_rigid_lila3d() {
+    use crate::lila3d::{lila3d, Kind};
+    use crate::trajectory::Trajectory;
+    let v = Vehicle::embedded().unwrap();
+    let tr = Trajectory::integrate(&v).unwrap();
+    let (t0, step) = (50.0, 0.1_f64.to_radians());
+    let chain = super::launcher::Structure::SegmentChain;
+    let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, 1, chain);
+    let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, 1, chain);
+    let lin = lila3d(&v, &tr, t0, 0.0, Kind::Rigid).unwrap().ss;
+    let n = lin.a.nrows();
+    let iu = lin.inputs.iter().position(|s| s == "delta").unwrap();
+    let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
+    let (ith, iq) = (out("theta"), out("q"));
+    // [x; δ; δ̇]: the airframe driven by the actuator's δ
+    let (w, z) = (v.actuator.natural_frequency_rad_s, v.actuator.damping_ratio);
+    let mut a = vec![vec![0.0; n + 2]; n + 2];
+    for (i, row) in a.iter_mut().enumerate().take(n) {
+        for (j, aij) in row.iter_mut().enumerate().take(n) {
+            *aij = lin.a[(i, j)];
+        }
+        row[n] = lin.b[(i, iu)];
+    }
+    a[n][n + 1] = 1.0;
+    a[n + 1][n] = -w * w;
+    a[n + 1][n + 1] = -2.0 * z * w;
+    let mut b = vec![0.0; n + 2];
+    b[n + 1] = w * w * step;
+    let c = [ith, iq].map(|o| {
+        let mut row: Vec<f64> = (0..n).map(|j| lin.c[(o, j)]).collect();
+        row.extend([lin.d[(o, iu)], 0.0]);
+        row
+    });
+    let lin_out = linear_step_response(&a, &b, [&c[0], &c[1]], [0.0, 0.0], 3.0);
+    let err_of = step_errors("rigid launcher, T = 50 s", &base, &stepped, &lin_out);
+    for (w, theta_max, q_max) in [(2, 0.05, 0.07), (3, 0.11, 0.15)] {
+        assert!(err_of[&("theta", w)] < theta_max && err_of[&("q", w)] < q_max, "{err_of:?}");
     }
 }
 
