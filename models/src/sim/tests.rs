@@ -338,10 +338,15 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
 /// distribution's kinks, the same test gives θ 13.2 / 23.5 % and q 19.1 / 27.6 % over 2 / 3 s,
 /// and fails. The rest of the gap is not established: the rigid and the 20-segment launchers
 /// carry the same aerodynamic loads at the same rigid-body state (force and moment derivatives
-/// equal to the digits printed, and within 0.2 % of LILA3D's M_w), their thrust-only responses
-/// are within 1.6 % of each other at 1 s, and the chain meets the flexible LILA3D to 1.2 % and
-/// 1.7 % over 3 s (`sim_nozzle_step_matches_flexible_lila3d`), where this launcher is 9.7 and
-/// 13.9 % off the rigid one.
+/// equal to the digits printed; M_w and M_q within 0.2 % of LILA3D's, 1.9399e4 against 1.9443e4
+/// N m s/m and −3.385e5 against −3.392e5 N m s/rad), their thrust-only responses are within
+/// 1.6 % of each other at 1 s, and the chain meets the flexible LILA3D to 1.2 % and 1.7 % over
+/// 3 s (`sim_nozzle_step_matches_flexible_lila3d`), where this launcher is 9.7 and 13.9 % off the
+/// rigid one. A probe that dropped the rate-induced incidence along the body (its velocity taken
+/// at the centre of mass for every station) brought this launcher within 2.8 % of the rigid
+/// LILA3D over 3 s, although LILA3D has that damping too: the difference is in how the two
+/// respond, not in the loads, and a compensation between several smaller differences (the
+/// nozzle's inertia and servo, which the rigid LILA3D lacks) is as likely as one cause.
 #[test]
 fn sim_rigid_nozzle_step_matches_rigid_lila3d() {
     use crate::lila3d::{lila3d, Kind};
