@@ -281,6 +281,11 @@ fn step_errors(
 /// 2.8, 0.9, 3.1, 3.0 % and 6 segments missed with q 5.4 % over 3 s). The two structures now
 /// agree with each other closer than with LILA3D: over 2 and 3 s the 20-segment chain's θ 2.8
 /// and 1.2 %, q 3.3 and 1.7 %, the modal body's 2.9 and 1.5 %, 3.3 and 1.2 %.
+/// That agreement is partly a compensation (`sim_rigid_nozzle_step_matches_rigid_lila3d` says
+/// by what probes): the simulator's flight condition moves on (ρ|V| falls) while LILA3D's is
+/// frozen, and what the flexible structures add over the one rigid body, which the flexible
+/// LILA3D does not show, makes up for it. With ρ and |V| of the loads held, the 20-segment chain is θ 9.6
+/// / 20.6 % and q 13.4 / 26.6 % off over 2 / 3 s.
 ///
 /// The modal launcher at 50 s: θ 1.1 / 2.9 / 1.5 %, q 6.6 / 3.3 / 1.2 % over 1 / 2 / 3 s
 /// (2026-12-25), since its load quadrature is exact on the vehicle's tables (`load_points`).
@@ -336,17 +341,24 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
 /// a 0.01 deg step: not the large angles). Held to 5 % in θ and 7 % in q over 2 s, 11 % and 15 %
 /// over 3 s. With the three Gauss points per whole segment of before that day, across the load
 /// distribution's kinks, the same test gives θ 13.2 / 23.5 % and q 19.1 / 27.6 % over 2 / 3 s,
-/// and fails. The rest of the gap is not established: the rigid and the 20-segment launchers
-/// carry the same aerodynamic loads at the same rigid-body state (force and moment derivatives
-/// equal to the digits printed; M_w and M_q within 0.2 % of LILA3D's, 1.9399e4 against 1.9443e4
-/// N m s/m and −3.385e5 against −3.392e5 N m s/rad), their thrust-only responses are within
-/// 1.6 % of each other at 1 s, and the chain meets the flexible LILA3D to 1.2 % and 1.7 % over
-/// 3 s (`sim_nozzle_step_matches_flexible_lila3d`), where this launcher is 9.7 and 13.9 % off the
-/// rigid one. A probe that dropped the rate-induced incidence along the body (its velocity taken
-/// at the centre of mass for every station) brought this launcher within 2.8 % of the rigid
-/// LILA3D over 3 s, although LILA3D has that damping too: the difference is in how the two
-/// respond, not in the loads, and a compensation between several smaller differences (the
-/// nozzle's inertia and servo, which the rigid LILA3D lacks) is as likely as one cause.
+/// and fails.
+///
+/// What the rest of the gap is made of, by probes (2026-12-25):
+/// - Not the loads. The rigid and the 20-segment launchers carry the same aerodynamic loads at
+///   the same rigid-body state, and M_w and M_q are LILA3D's within 0.2 % (1.9399e4 against
+///   1.9443e4 N m s/m, −3.385e5 against −3.392e5 N m s/rad).
+/// - Mostly the flight condition. The simulator flies on at frozen mass, climbing and
+///   accelerating, so the ρ|V| of its loads falls while LILA3D sits at its trim point. Holding ρ
+///   and |V| of the loads at their initial values brought this launcher to θ 1.3 / 5.8 %, q 3.1 /
+///   8.5 % over 2 / 3 s; with the nozzle's centre of mass also at the pivot (no tail-wags-dog),
+///   to 0.4 / 4.5 % and 2.0 / 6.9 %.
+/// - The same hold moves the 20-segment chain away from the flexible LILA3D, to θ 9.6 / 20.6 %
+///   and q 13.4 / 26.6 %. So the chain's and the modal body's agreement with LILA3D
+///   (`sim_nozzle_step_matches_flexible_lila3d`) is a compensation: what their flexibility adds
+///   (+11 % in θ at 3 s over this one body, with the flight condition as it is) against the
+///   flight condition. The flexible LILA3D's flexibility adds next to nothing: its unstable pole
+///   equals the rigid one's to four digits, 1.8033 rad/s, and its 3 s response is within 1 %.
+///   Which model has the aeroelastic coupling right is not established.
 #[test]
 fn sim_rigid_nozzle_step_matches_rigid_lila3d() {
     use crate::lila3d::{lila3d, Kind};
