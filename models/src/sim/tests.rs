@@ -358,7 +358,11 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
 ///   (+11 % in θ at 3 s over this one body, with the flight condition as it is) against the
 ///   flight condition. The flexible LILA3D's flexibility adds next to nothing: its unstable pole
 ///   equals the rigid one's to four digits, 1.8033 rad/s, and its 3 s response is within 1 %.
-///   Which model has the aeroelastic coupling right is not established.
+///   That is the design model's simplification: the paper's bending equations (Eq. 3-6, 3-7)
+///   neglect the aeroelastic effects, and LILA3D follows them, where the simulator loads the
+///   deformed, moving structure. The simulator's aeroelastic response itself has no independent
+///   check yet (its two structures agree with each other, which checks the structures, not the
+///   coupling).
 #[test]
 fn sim_rigid_nozzle_step_matches_rigid_lila3d() {
     use crate::lila3d::{lila3d, Kind};
