@@ -147,7 +147,7 @@ type LoadMoments = nalgebra::SMatrix<f64, { 2 + 2 * MAX_MODES_PER_PLANE }, { 2 +
 /// φ and dφ/dη of each mode at one station.
 type ModeValues = ([f64; MAX_MODES_PER_PLANE], [f64; MAX_MODES_PER_PLANE]);
 
-/// One Gauss point of a segment's normal-load quadrature.
+/// One Gauss point of the modal body's normal-load quadrature ([`modal_load_points`]).
 #[derive(Debug, Clone, Copy)]
 struct LoadPoint {
     /// Position in the segment frame: `a_i − η` along X, m.
@@ -198,8 +198,12 @@ struct SegmentLoadMoments {
 ///
 /// Before 2026-12-25 the chain took three Gauss points on each whole segment, across the shapes'
 /// kinks: on the rigid launcher's one 30 m segment that made the nose shape's normal force 27 %
-/// too large and moved its centroid from 2.54 to 3.38 m (the 20 segments' 1.5 m: 0.4 %).
+/// too large and moved its centroid from 2.54 to 3.38 m (the 20 segments' 1.5 m: 0.4 %). Empty
+/// on the modal body.
 fn segment_load_moments(vehicle: &Vehicle, launcher: &Launcher) -> Vec<SegmentLoadMoments> {
+    if launcher.modal.is_some() {
+        return Vec::new();
+    }
     launcher
         .chain
         .segments
@@ -273,8 +277,7 @@ impl<'v> Flight<'v> {
     pub fn new(vehicle: &'v Vehicle, launcher: Launcher, env: Environment) -> Self {
         let ws = Workspace::new(&launcher.model);
         let (nv, nb) = (launcher.model.nv(), launcher.model.nbodies());
-        let segment_moments =
-            if launcher.modal.is_none() { segment_load_moments(vehicle, &launcher) } else { Vec::new() };
+        let segment_moments = segment_load_moments(vehicle, &launcher);
         let load_points = modal_load_points(vehicle, &launcher);
         let point_shapes: Vec<StationShapes> = match &launcher.modal {
             Some(m) => load_points.iter().map(|p| m.table.station(p.eta_m)).collect(),
@@ -692,7 +695,7 @@ mod tests {
     use crate::multibody::testutil::nan_max;
     use crate::sim::launcher::{LauncherConfig, Structure};
 
-    /// The modal body's load moments `∫ s_c(η) b_i(η) b_j(η) dη` (`load_points`' four-point Gauss
+    /// The modal body's load moments `∫ s_c(η) b_i(η) b_j(η) dη` (`modal_load_points`' four-point Gauss
     /// rule on the tables' breakpoints) against two independent integrals at two grid times:
     /// (1) the rows of 1 and x against the load shapes' exact moments (the data's unit integral
     /// and centroid, [`crate::vehicle::Shape`]), to 1e-12; (2) every entry against a 60,000-point

@@ -49,7 +49,7 @@ pub enum Structure {
     /// One reference body and its beam modes, interpolated in flight time ([`super::modal`]):
     /// the nozzle hangs on a node that moves with the modes. `segments` must then be 1 (the one
     /// reference body); the aerodynamic load quadrature is exact on the stations of the load and
-    /// mode tables (`Flight`'s `load_points`).
+    /// mode tables (`flight::modal_load_points`).
     Modal { modes_per_plane: usize },
 }
 

@@ -288,7 +288,7 @@ fn step_errors(
 /// / 20.6 % and q 13.4 / 26.6 % off over 2 / 3 s.
 ///
 /// The modal launcher at 50 s: θ 1.1 / 2.9 / 1.5 %, q 6.6 / 3.3 / 1.2 % over 1 / 2 / 3 s
-/// (2026-12-25), since its load quadrature is exact on the vehicle's tables (`load_points`).
+/// (2026-12-25), since its load quadrature is exact on the vehicle's tables (`flight::modal_load_points`).
 /// With the ten equal intervals of three Gauss points it had before, q over 3 s was 5.04 %: the
 /// open-loop divergence amplifies the quadrature's error on the centre of pressure (the same
 /// figure with 20, 40, 80 and 160 such intervals: 2.1, 1.5, 1.26, 1.22 %).
