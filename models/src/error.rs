@@ -33,6 +33,8 @@ pub enum ModelError {
         #[source]
         source: crate::beam::BeamError,
     },
+    #[error("aeroelastic coupling at T = {t_s} s: {reason}")]
+    Aeroelastic { t_s: f64, reason: String },
     #[error("trajectory: {0}")]
     Trajectory(String),
     #[error("trim at T = {t_s} s, P0 = {p0_deg_s} deg/s did not converge: residual {residual:e} after {iterations} iterations")]

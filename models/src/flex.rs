@@ -6,7 +6,7 @@
 //! from the distributed mass at T (structure plus the propellant left) and the
 //! bending stiffness; the imported source interpolates them linearly in time.
 
-use crate::beam::{Beam, PointMass};
+use crate::beam::{Beam, BendingMode, PointMass};
 use crate::error::ModelError;
 use crate::table::Table1;
 use crate::vehicle::{FlexSource, Vehicle};
@@ -63,15 +63,34 @@ pub fn beam_with_fill(vehicle: &Vehicle, fill: f64) -> Option<Beam> {
     })
 }
 
+/// The first `vehicle.flexibility.modes` bending modes of the beam at flight time T, with their
+/// shapes along the body: what [`bending_modes`] reads at the pivot and the IMU. Only the beam
+/// source has shapes; an imported modal table gives the two stations alone and is refused.
+pub fn bending_mode_shapes(vehicle: &Vehicle, t_s: f64) -> Result<Vec<BendingMode>, ModelError> {
+    vehicle.check_time(t_s)?;
+    let flex = &vehicle.flexibility;
+    match &flex.source {
+        FlexSource::Beam { elements, .. } => {
+            let beam = beam_at(vehicle, t_s).expect("beam source");
+            beam.bending_modes(flex.modes, *elements).map_err(|source| ModelError::Beam { t_s, source })
+        }
+        FlexSource::ModalTable { .. } => Err(ModelError::Aeroelastic {
+            t_s,
+            reason: "[flexibility.modal_table] gives the modes at the pivot and the IMU only; \
+                     their shapes along the body need [flexibility.beam]"
+                .into(),
+        }),
+    }
+}
+
 /// The first `vehicle.flexibility.modes` bending modes at flight time T.
 pub fn bending_modes(vehicle: &Vehicle, t_s: f64) -> Result<Vec<ModalData>, ModelError> {
     vehicle.check_time(t_s)?;
     let flex = &vehicle.flexibility;
     let g = &vehicle.geometry;
     match &flex.source {
-        FlexSource::Beam { elements, .. } => {
-            let beam = beam_at(vehicle, t_s).expect("beam source");
-            let modes = beam.bending_modes(flex.modes, *elements).map_err(|source| ModelError::Beam { t_s, source })?;
+        FlexSource::Beam { .. } => {
+            let modes = bending_mode_shapes(vehicle, t_s)?;
             Ok(modes
                 .iter()
                 .zip(&flex.damping_ratio)
@@ -197,6 +216,13 @@ mod modal_table_tests {
             assert!((a.omega_rad_s - b.omega_rad_s).abs() < 1e-12 * b.omega_rad_s);
             assert!((a.phi_pivot - b.phi_pivot).abs() < 1e-12);
         }
+        // the aeroelastic coupling needs the shapes along the body, which the table lacks
+        let e = crate::nolila3d::Nolila3d::frozen(&table_vehicle, 55.0, at55.clone(), crate::nolila3d::RollMode::Fixed)
+            .unwrap()
+            .with_aeroelastic_coupling()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("T = 55 s") && e.contains("[flexibility.beam]"), "{e}");
         let mid = bending_modes(&table_vehicle, 27.5).unwrap();
         let expect = 0.5 * (modes[0][0].omega_rad_s + modes[1][0].omega_rad_s);
         assert!((mid[0].omega_rad_s - expect).abs() < 1e-9 * expect);

@@ -50,7 +50,8 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
     let pos = Vector3::new(x[ix::X], x[ix::Y], x[ix::Z]);
     let atm = us76(pos.norm() - R_EARTH_M)?;
     let qs = 0.5 * atm.density_kg_m3 * u0 * u0 * g.reference_area_m2;
-    let aero = v.aero(u0 / atm.speed_of_sound_m_s);
+    let mut aero = v.aero(u0 / atm.speed_of_sound_m_s);
+    aero.cn_alpha_per_rad *= model.aero_scale;
     let [n0, n1, n2] = v.normal_force_slope_moments(&aero);
     let cg = mp.cg_station_m;
     let s0 = n0; // ∫ dCN/dα dη = CNα
@@ -186,6 +187,43 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
         }
     }
 
+    // the aeroelastic coupling (Nolila3d's module doc): ∂α(η)/∂ξ_i = −φ'_i(η), ∂α(η)/∂ξ̇_i =
+    // −φ_i(η)/U0, the same for β(η) with κ_i; F_z = −∫c α, M_y = ∫c (ηCG − η) α, F_y = −∫c β,
+    // M_z = −∫c (ηCG − η) β, Q_ξi = ∫c φ_i α, Q_κi = ∫c φ_i β, c = q̄ S dCN/dα(η)
+    if let Some(shapes) = &model.aero_shapes {
+        let (iww, ivw) = (inp("w_wind"), inp("v_wind"));
+        let name = |plane: &str, i: usize| (s(&format!("{plane}{}", i + 1)), s(&format!("{plane}{}_dot", i + 1)));
+        for (p, &(eta, wt)) in model.quadrature.iter().enumerate() {
+            let c = qs * v.normal_force_slope_per_m(&aero, eta) * wt;
+            let arm = cg - eta;
+            for (i, &[phi_i, dphi_i]) in shapes[p].iter().enumerate() {
+                let ((xp, xd), (kp, kd)) = (name("xi", i), name("kappa", i));
+                a[(iw, xp)] += c * dphi_i / mass;
+                a[(iw, xd)] += c * phi_i / u0 / mass;
+                a[(iq, xp)] -= c * arm * dphi_i / iyy;
+                a[(iq, xd)] -= c * arm * phi_i / u0 / iyy;
+                a[(iv, kp)] += c * dphi_i / mass;
+                a[(iv, kd)] += c * phi_i / u0 / mass;
+                a[(ir, kp)] += c * arm * dphi_i / izz;
+                a[(ir, kd)] += c * arm * phi_i / u0 / izz;
+                let gm = modes[i].generalized_mass_kg;
+                a[(xd, iw)] += c * phi_i / u0 / gm;
+                b[(xd, iww)] += c * phi_i / u0 / gm;
+                a[(xd, iq)] -= c * phi_i * arm / u0 / gm;
+                a[(kd, iv)] += c * phi_i / u0 / gm;
+                b[(kd, ivw)] += c * phi_i / u0 / gm;
+                a[(kd, ir)] += c * phi_i * arm / u0 / gm;
+                for (j, &[phi_j, dphi_j]) in shapes[p].iter().enumerate() {
+                    let ((xpj, xdj), (kpj, kdj)) = (name("xi", j), name("kappa", j));
+                    a[(xd, xpj)] -= c * phi_i * dphi_j / gm;
+                    a[(xd, xdj)] -= c * phi_i * phi_j / u0 / gm;
+                    a[(kd, kpj)] -= c * phi_i * dphi_j / gm;
+                    a[(kd, kdj)] -= c * phi_i * phi_j / u0 / gm;
+                }
+            }
+        }
+    }
+
     // outputs: the IMU (see Nolila3d::outputs)
     for (k, name) in OUTPUTS.iter().enumerate() {
         c[(k, s(name))] = 1.0;
@@ -258,6 +296,40 @@ mod tests {
                     worst(&format!("{label} C"), &ss.c, &ana.c, (&ss.outputs, &ss.states));
                     worst(&format!("{label} D"), &ss.d, &ana.d, (&ss.outputs, &ss.inputs));
                     assert_eq!(ss.states, ana.states);
+                }
+            }
+        }
+    }
+
+    /// The same with the aeroelastic coupling (`Nolila3d::with_aeroelastic_coupling`): the
+    /// numerical linearisation of the coupled NOLILA3D against the hand-written partials, and the
+    /// coupling's entries are not negligible (else the comparison would check nothing).
+    #[test]
+    fn aeroelastic_linearisations_agree() {
+        let v = Vehicle::embedded().unwrap();
+        let tr = Trajectory::integrate(&v).unwrap();
+        for &t in &[15.0, 55.0, 95.0] {
+            let model = nolila3d_for(&v, t, Kind::Flexible).unwrap().with_aeroelastic_coupling().unwrap();
+            for &p0 in &[0.0, 20.0] {
+                let num = lila3d_of(&model, &tr, p0, Kind::Flexible).unwrap();
+                let ana = lila3d_analytic(&model, &num.trim, Kind::Flexible).unwrap();
+                let ss = &num.ss;
+                let label = format!("aeroelastic T={t} P0={p0}");
+                worst(&format!("{label} A"), &ss.a, &ana.a, (&ss.states, &ss.states));
+                worst(&format!("{label} B"), &ss.b, &ana.b, (&ss.states, &ss.inputs));
+                worst(&format!("{label} C"), &ss.c, &ana.c, (&ss.outputs, &ss.states));
+                // the paper's model has none of these entries (A[q, ξ1] its thrust part only)
+                let plain = lila3d_of(&nolila3d_for(&v, t, Kind::Flexible).unwrap(), &tr, p0, Kind::Flexible).unwrap();
+                let at = |m: &Mat<f64>, r: &str, c: &str| {
+                    m[(ss.states.iter().position(|x| x == r).unwrap(), ss.states.iter().position(|x| x == c).unwrap())]
+                };
+                // (the aerodynamic stiffness on the first mode is a few per mille of ω²)
+                for (r, c, least) in
+                    [("q", "xi1", 0.05), ("xi1_dot", "w", 1.0), ("xi1_dot", "xi1", 1e-3), ("w", "xi1_dot", 1.0)]
+                {
+                    println!("{label}: A[{r}, {c}] {:e} (paper's model {:e})", at(&ss.a, r, c), at(&plain.ss.a, r, c));
+                    let (coupled, paper) = (at(&ss.a, r, c), at(&plain.ss.a, r, c));
+                    assert!((coupled - paper).abs() >= least * coupled.abs() && coupled.abs() > 1e-6, "{r}, {c}");
                 }
             }
         }

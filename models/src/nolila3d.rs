@@ -17,6 +17,15 @@
 //!   first principles except one: the thrust-offset moment of the yaw
 //!   equation, which first principles give as +(Tc + Ts) Σ κ_i φ_i(ηT)
 //!   (the extracted paper prints −); this model uses the derived sign.
+//!
+//! The paper's bending equations neglect the aeroelastic effects (Eq. 3-6,
+//! 3-7: only the thrust excites the modes) and so does this model by default.
+//! [`Nolila3d::with_aeroelastic_coupling`] adds them, for the comparison with
+//! the simulator, which loads the deformed, moving structure: the local
+//! incidence of Eq. 3-3 gains the section's elastic turn and velocity,
+//! α(η) = (W − (ηCG − η) Q − Σ ξ̇_i φ_i(η)) / U − Σ ξ_i φ'_i(η) (and β(η) with
+//! κ_i), and the distributed normal load does work on the modes:
+//! Q_ξi = −∫ f_z φ_i dη = q̄ S ∫ dCN/dα φ_i α dη, Q_κi = q̄ S ∫ dCN/dα φ_i β dη.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -91,16 +100,22 @@ pub struct Nolila3d<'v> {
     /// dispersion of Table 5-1, run 1, and the `cna` parameter of the µ analysis.
     pub aero_scale: f64,
     /// Gauss points (η, weight) of the distributed-load quadrature.
-    quadrature: Vec<(f64, f64)>,
+    pub(crate) quadrature: Vec<(f64, f64)>,
+    /// With the aeroelastic coupling, each mode's `[φ, φ']` at each quadrature point
+    /// (`[point][mode]`); `None` for the paper's model.
+    pub(crate) aero_shapes: Option<Vec<Vec<[f64; 2]>>>,
 }
 
 /// The quantities of one evaluation that the outputs and the trim look at.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Loads {
     pub force_b_n: Vector3<f64>,
     pub moment_b_n_m: Vector3<f64>,
     pub thrust_b_n: Vector3<f64>,
     pub gravity_b_m_s2: Vector3<f64>,
+    /// The distributed normal load's generalised forces `[Q_κi, Q_ξi]` per mode, N (empty
+    /// without the aeroelastic coupling).
+    pub modal_aero_n: Vec<[f64; 2]>,
 }
 
 /// T_BI = R1(φ) R2(θ) R3(ψ): components in SB of a vector given in SI.
@@ -137,7 +152,78 @@ impl<'v> Nolila3d<'v> {
                 quadrature.push((mid + half * s, half * wt));
             }
         }
-        Ok(Self { vehicle, t_s, mass: vehicle.mass_properties(t_s), modes, roll, aero_scale: 1.0, quadrature })
+        Ok(Self {
+            vehicle,
+            t_s,
+            mass: vehicle.mass_properties(t_s),
+            modes,
+            roll,
+            aero_scale: 1.0,
+            quadrature,
+            aero_shapes: None,
+        })
+    }
+
+    /// The same model with the aeroelastic coupling (module doc): the modes' shapes along the
+    /// body come from the data file's beam, the one source that has them, and must be the modes
+    /// this model carries (the same frequency and pivot shape, to 1e-9). The load quadrature then
+    /// runs four Gauss points between every load-distribution station and beam-mesh node, exact
+    /// for the linear load slope times the modes' cubic shapes and quadratic slopes.
+    pub fn with_aeroelastic_coupling(mut self) -> Result<Self, ModelError> {
+        let t_s = self.t_s;
+        let shapes = crate::flex::bending_mode_shapes(self.vehicle, t_s)?;
+        if shapes.len() < self.modes.len() {
+            return Err(ModelError::Aeroelastic {
+                t_s,
+                reason: format!("the model carries {} modes, the beam gives {}", self.modes.len(), shapes.len()),
+            });
+        }
+        let pivot = self.vehicle.geometry.pivot_station_m;
+        for (i, (m, s)) in self.modes.iter().zip(&shapes).enumerate() {
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
+            if !close(m.omega_rad_s, s.omega_rad_s) || !close(m.phi_pivot, s.phi(pivot)) {
+                return Err(ModelError::Aeroelastic {
+                    t_s,
+                    reason: format!(
+                        "mode {}: the model's ω = {} rad/s, φ(pivot) = {} are not the beam's {} rad/s, {}",
+                        i + 1,
+                        m.omega_rad_s,
+                        m.phi_pivot,
+                        s.omega_rad_s,
+                        s.phi(pivot)
+                    ),
+                });
+            }
+        }
+        let st = self.vehicle.distribution_stations();
+        let (first, last) = (st[0], st[st.len() - 1]);
+        let mut cuts: Vec<f64> = st.to_vec();
+        if let Some(s) = shapes.first() {
+            let mesh = s.mesh();
+            cuts.extend((0..mesh.n_nodes()).map(|i| mesh.node_eta_m(i)).filter(|&e| e > first && e < last));
+        }
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        self.quadrature = cuts
+            .windows(2)
+            .flat_map(|w| {
+                let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+                crate::beam::GAUSS4.map(|(x, wt)| (mid + half * x, half * wt))
+            })
+            .collect();
+        let n = self.modes.len();
+        self.aero_shapes = Some(
+            self.quadrature
+                .iter()
+                .map(|&(eta, _)| shapes[..n].iter().map(|s| [s.phi(eta), s.dphi_deta(eta)]).collect())
+                .collect(),
+        );
+        Ok(self)
+    }
+
+    /// Whether the aeroelastic coupling is on ([`Self::with_aeroelastic_coupling`]).
+    pub fn is_aeroelastic(&self) -> bool {
+        self.aero_shapes.is_some()
     }
 
     /// Number of bending modes per plane in this model.
@@ -181,11 +267,24 @@ impl<'v> Nolila3d<'v> {
         let qs = 0.5 * atm.density_kg_m3 * vrel2 * g.reference_area_m2;
         let cg = self.mass.cg_station_m;
         let (mut fy, mut fz, mut my, mut mz) = (0.0, 0.0, 0.0, 0.0);
-        for &(eta, wt) in &self.quadrature {
+        let mut modal_aero_n = vec![[0.0; 2]; if self.aero_shapes.is_some() { ne } else { 0 }];
+        for (p, &(eta, wt)) in self.quadrature.iter().enumerate() {
             let dcn = v.normal_force_slope_per_m(&aero, eta) * wt;
             let arm = cg - eta; // forward of the CG is positive
-            let alpha = (wa - arm * q) / uu; // Eq. 3-3
-            let beta = (va + arm * r) / uu;
+            let mut alpha = (wa - arm * q) / uu; // Eq. 3-3
+            let mut beta = (va + arm * r) / uu;
+            if let Some(shapes) = &self.aero_shapes {
+                // the section's elastic velocity (−Σ ξ̇ φ along Z_B) and turn (−Σ ξ φ' about Y_B)
+                for (i, [phi, dphi]) in shapes[p].iter().enumerate() {
+                    let (k, s) = (ix::kappa(i), ix::xi(ne, i));
+                    alpha -= phi * x[s + 1] / uu + dphi * x[s];
+                    beta -= phi * x[k + 1] / uu + dphi * x[k];
+                }
+                for (q_aero, [phi, _]) in modal_aero_n.iter_mut().zip(&shapes[p]) {
+                    q_aero[0] += qs * dcn * phi * beta;
+                    q_aero[1] += qs * dcn * phi * alpha;
+                }
+            }
             fz -= qs * dcn * alpha;
             fy -= qs * dcn * beta;
             my += qs * dcn * arm * alpha; // Eq. 3-2, pitch
@@ -214,6 +313,7 @@ impl<'v> Nolila3d<'v> {
             moment_b_n_m: moment,
             thrust_b_n: thrust_b,
             gravity_b_m_s2: gravity_b,
+            modal_aero_n,
         })
     }
 
@@ -259,15 +359,17 @@ impl<'v> Nolila3d<'v> {
         dx[ix::EPS_DOT] = wa * wa * (u[iu::EPS_C] - x[ix::EPS]) - 2.0 * za * wa * x[ix::EPS_DOT];
         // Eq. 3-6, 3-7: only the thrust excites the modes; the generalised
         // force is the thrust's lateral component times the shape at the
-        // pivot, with the −Y/−Z displacement convention.
+        // pivot, with the −Y/−Z displacement convention. With the aeroelastic
+        // coupling the distributed normal load's generalised force is added.
         for (i, md) in self.modes.iter().enumerate() {
             let (w2, zw) = (md.omega_rad_s * md.omega_rad_s, 2.0 * md.damping_ratio * md.omega_rad_s);
+            let [aero_k, aero_x] = l.modal_aero_n.get(i).copied().unwrap_or([0.0; 2]);
             let k = ix::kappa(i);
-            let qk = -l.thrust_b_n.y * md.phi_pivot / md.generalized_mass_kg;
+            let qk = (aero_k - l.thrust_b_n.y * md.phi_pivot) / md.generalized_mass_kg;
             dx[k] = x[k + 1];
             dx[k + 1] = qk - zw * x[k + 1] - w2 * x[k];
             let s = ix::xi(ne, i);
-            let qx = -l.thrust_b_n.z * md.phi_pivot / md.generalized_mass_kg;
+            let qx = (aero_x - l.thrust_b_n.z * md.phi_pivot) / md.generalized_mass_kg;
             dx[s] = x[s + 1];
             dx[s + 1] = qx - zw * x[s + 1] - w2 * x[s];
         }
@@ -301,6 +403,21 @@ mod tests {
 
     /// The aerodynamic force and moment scale with `aero_scale` and nothing else does:
     /// (L(1.2) − L(1)) = 0.2 (L(1) − L(0)) component by component, at an incidence.
+    /// The coupling refuses modes that are not the beam's at the model's time, naming the mode.
+    #[test]
+    fn aeroelastic_coupling_refuses_modes_of_another_time() {
+        let v = Vehicle::embedded().unwrap();
+        let other = crate::flex::bending_modes(&v, 50.0).unwrap();
+        let e = Nolila3d::frozen(&v, 55.0, other, RollMode::Fixed)
+            .unwrap()
+            .with_aeroelastic_coupling()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("T = 55 s") && e.contains("mode 1"), "{e}");
+        let own = Nolila3d::frozen(&v, 55.0, crate::flex::bending_modes(&v, 55.0).unwrap(), RollMode::Fixed).unwrap();
+        assert!(own.with_aeroelastic_coupling().unwrap().is_aeroelastic());
+    }
+
     #[test]
     fn aero_scale_scales_the_aerodynamic_loads_only() {
         let v = Vehicle::embedded().unwrap();

@@ -231,6 +231,48 @@ fn linear_step_response(a: &[Vec<f64>], b: &[f64], c: [&[f64]; 2], d: [f64; 2], 
     out
 }
 
+/// The flexible LILA3D's (t, θ, q) response to a commanded pitch-nozzle step of `step_rad`
+/// through its own actuator states, over 3 s (as [`linear_step_response`]).
+fn flexible_lila3d_step(lin: &analysis::StateSpace, step_rad: f64) -> Vec<[f64; 3]> {
+    let n = lin.a.nrows();
+    let iu = lin.inputs.iter().position(|s| s == "delta_c").unwrap();
+    let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
+    let (ith, iq) = (out("theta"), out("q"));
+    let a: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| lin.a[(i, j)]).collect()).collect();
+    let b: Vec<f64> = (0..n).map(|i| lin.b[(i, iu)] * step_rad).collect();
+    let c = [ith, iq].map(|o| (0..n).map(|j| lin.c[(o, j)]).collect::<Vec<f64>>());
+    linear_step_response(&a, &b, [&c[0], &c[1]], [lin.d[(ith, iu)] * step_rad, lin.d[(iq, iu)] * step_rad], 3.0)
+}
+
+/// The rigid LILA3D's (t, θ, q) response to the same step, driven through the data file's
+/// second-order actuator (Eq. 3-14: δ̈ = ω²(δ_c − δ) − 2ζω δ̇), whose δ the rigid model takes
+/// as its input: the state [x; δ; δ̇].
+fn rigid_lila3d_step(v: &Vehicle, lin: &analysis::StateSpace, step_rad: f64) -> Vec<[f64; 3]> {
+    let n = lin.a.nrows();
+    let iu = lin.inputs.iter().position(|s| s == "delta").unwrap();
+    let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
+    let (ith, iq) = (out("theta"), out("q"));
+    let (w, z) = (v.actuator.natural_frequency_rad_s, v.actuator.damping_ratio);
+    let mut a = vec![vec![0.0; n + 2]; n + 2];
+    for (i, row) in a.iter_mut().enumerate().take(n) {
+        for (j, aij) in row.iter_mut().enumerate().take(n) {
+            *aij = lin.a[(i, j)];
+        }
+        row[n] = lin.b[(i, iu)];
+    }
+    a[n][n + 1] = 1.0;
+    a[n + 1][n] = -w * w;
+    a[n + 1][n + 1] = -2.0 * z * w;
+    let mut b = vec![0.0; n + 2];
+    b[n + 1] = w * w * step_rad;
+    let c = [ith, iq].map(|o| {
+        let mut row: Vec<f64> = (0..n).map(|j| lin.c[(o, j)]).collect();
+        row.extend([lin.d[(o, iu)], 0.0]);
+        row
+    });
+    linear_step_response(&a, &b, [&c[0], &c[1]], [0.0, 0.0], 3.0)
+}
+
 /// The simulator's step response (`stepped − base`, samples of [`run_frozen`]) against the linear
 /// one: per output (θ, q) and window (1, 2, 3 s), the largest |sim − lin| relative to the linear
 /// response's peak over the window.
@@ -304,16 +346,7 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
     for (t0, segments, structure) in [(50.0, 20, chain), (15.0, 20, chain), (50.0, 12, chain), (50.0, 1, modal)] {
         let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure);
         let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments, structure);
-        let lin = lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss;
-        let n = lin.a.nrows();
-        let iu = lin.inputs.iter().position(|s| s == "delta_c").unwrap();
-        let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
-        let (ith, iq) = (out("theta"), out("q"));
-        let a: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| lin.a[(i, j)]).collect()).collect();
-        let b: Vec<f64> = (0..n).map(|i| lin.b[(i, iu)] * step).collect();
-        let c = [ith, iq].map(|o| (0..n).map(|j| lin.c[(o, j)]).collect::<Vec<f64>>());
-        let lin_out =
-            linear_step_response(&a, &b, [&c[0], &c[1]], [lin.d[(ith, iu)] * step, lin.d[(iq, iu)] * step], 3.0);
+        let lin_out = flexible_lila3d_step(&lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss, step);
         let err_of =
             step_errors(&format!("{segments} segments ({structure:?}), T = {t0} s"), &base, &stepped, &lin_out);
         if t0 == 50.0 {
@@ -360,9 +393,8 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
 ///   equals the rigid one's to four digits, 1.8033 rad/s, and its 3 s response is within 1 %.
 ///   That is the design model's simplification: the paper's bending equations (Eq. 3-6, 3-7)
 ///   neglect the aeroelastic effects, and LILA3D follows them, where the simulator loads the
-///   deformed, moving structure. The simulator's aeroelastic response itself has no independent
-///   check yet (its two structures agree with each other, which checks the structures, not the
-///   coupling).
+///   deformed, moving structure. `sim_flexibility_increment_matches_aeroelastic_lila3d` checks
+///   that destabilisation against LILA3D with the aeroelastic coupling.
 #[test]
 fn sim_rigid_nozzle_step_matches_rigid_lila3d() {
     use crate::lila3d::{lila3d, Kind};
@@ -373,31 +405,7 @@ fn sim_rigid_nozzle_step_matches_rigid_lila3d() {
     let chain = super::launcher::Structure::SegmentChain;
     let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, 1, chain);
     let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, 1, chain);
-    let lin = lila3d(&v, &tr, t0, 0.0, Kind::Rigid).unwrap().ss;
-    let n = lin.a.nrows();
-    let iu = lin.inputs.iter().position(|s| s == "delta").unwrap();
-    let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
-    let (ith, iq) = (out("theta"), out("q"));
-    // [x; δ; δ̇]: the airframe driven by the actuator's δ
-    let (w, z) = (v.actuator.natural_frequency_rad_s, v.actuator.damping_ratio);
-    let mut a = vec![vec![0.0; n + 2]; n + 2];
-    for (i, row) in a.iter_mut().enumerate().take(n) {
-        for (j, aij) in row.iter_mut().enumerate().take(n) {
-            *aij = lin.a[(i, j)];
-        }
-        row[n] = lin.b[(i, iu)];
-    }
-    a[n][n + 1] = 1.0;
-    a[n + 1][n] = -w * w;
-    a[n + 1][n + 1] = -2.0 * z * w;
-    let mut b = vec![0.0; n + 2];
-    b[n + 1] = w * w * step;
-    let c = [ith, iq].map(|o| {
-        let mut row: Vec<f64> = (0..n).map(|j| lin.c[(o, j)]).collect();
-        row.extend([lin.d[(o, iu)], 0.0]);
-        row
-    });
-    let lin_out = linear_step_response(&a, &b, [&c[0], &c[1]], [0.0, 0.0], 3.0);
+    let lin_out = rigid_lila3d_step(&v, &lila3d(&v, &tr, t0, 0.0, Kind::Rigid).unwrap().ss, step);
     let err_of = step_errors("rigid launcher, T = 50 s", &base, &stepped, &lin_out);
     for (w, theta_max, q_max) in [(2, 0.05, 0.07), (3, 0.11, 0.15)] {
         assert!(err_of[&("theta", w)] < theta_max && err_of[&("q", w)] < q_max, "{err_of:?}");
@@ -681,4 +689,79 @@ fn sim_one_body_launcher_refuses_an_impossible_pitch_inertia() {
         "{e}"
     );
     assert!(Launcher::build(&v, 0.0, LauncherConfig::default(), Vector3::zeros()).is_ok());
+}
+
+/// The simulator's aeroelastic response against an independent model of it: what the flexible
+/// structures add over the one rigid body, in the response to the 0.1 deg commanded nozzle step
+/// at T = 50 s (frozen mass, as `sim_nozzle_step_matches_flexible_lila3d`), against what the
+/// aeroelastic coupling adds to LILA3D (`Nolila3d::with_aeroelastic_coupling`: the local
+/// incidence with the sections' elastic turn and velocity, the distributed load's generalised
+/// forces on the beam's modes; its linearisation checked against the hand-written partials in
+/// `lila3d_analytic`). The increment is the ratio of the flexible to the rigid response at the
+/// end of the 2 s and 3 s windows; the two simulator runs share their flight condition, which
+/// moves on while LILA3D's stays at the trim point, and the ratio cancels most of that.
+///
+/// Measured 2026-12-25 (θ, q at the IMU):
+///
+/// | at | 20-segment chain / rigid | modal body / rigid | aeroelastic / rigid LILA3D | paper's flexible / rigid LILA3D |
+/// |---|---|---|---|---|
+/// | 2 s | θ 1.0618, q 1.0855 | 1.0630, 1.0906 | 1.0690, 1.1010 | 0.9899, 0.9996 |
+/// | 3 s | θ 1.1082, q 1.1316 | 1.1123, 1.1378 | 1.1278, 1.1619 | 0.9906, 0.9918 |
+///
+/// So the simulator's flexibility makes the airframe more unstable, by 81 to 91 % of what the
+/// linear aeroelastic model predicts, and the paper's model, whose modes only the thrust excites
+/// (Eq. 3-6, 3-7), predicts none of it. The coupling moves LILA3D's unstable pole from 1.8033 to
+/// 1.8609 rad/s (+3.2 %) and softens the first mode's stiffness by 3.3 % (`lila3d_analytic`'s
+/// test prints the entries). Held: within 0.02 of the aeroelastic ratios at 2 s and 0.035 at 3 s;
+/// the paper's model misses by 0.12 to 0.15 at 3 s. The residual is not explained: the flight
+/// condition that the ratio does not cancel, or what the linear model leaves out (second-order
+/// terms, the chain's discretisation against the beam's modes).
+#[test]
+fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
+    use super::launcher::Structure;
+    use crate::lila3d::{lila3d_of, nolila3d_for, Kind};
+    use crate::trajectory::Trajectory;
+    let v = Vehicle::embedded().unwrap();
+    let tr = Trajectory::integrate(&v).unwrap();
+    let (t0, step) = (50.0, 0.1_f64.to_radians());
+    let model = |kind| nolila3d_for(&v, t0, kind).unwrap();
+    let rigid_lin = rigid_lila3d_step(&v, &lila3d_of(&model(Kind::Rigid), &tr, 0.0, Kind::Rigid).unwrap().ss, step);
+    let paper = lila3d_of(&model(Kind::Flexible), &tr, 0.0, Kind::Flexible).unwrap();
+    let coupled = model(Kind::Flexible).with_aeroelastic_coupling().unwrap();
+    let aero = lila3d_of(&coupled, &tr, 0.0, Kind::Flexible).unwrap();
+    let unstable = |l: &crate::lila3d::Lila3d| nan_max(l.ss.poles().unwrap().iter().map(|z| z.re));
+    println!("unstable pole: paper's model {:.4}, aeroelastic {:.4} rad/s", unstable(&paper), unstable(&aero));
+    let (paper_lin, aero_lin) = (flexible_lila3d_step(&paper.ss, step), flexible_lila3d_step(&aero.ss, step));
+    let chain = Structure::SegmentChain;
+    let response = |segments, structure| {
+        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure);
+        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments, structure);
+        base.iter().zip(&stepped).map(|(b, s)| [s[0], s[1] - b[1], s[2] - b[2]]).collect::<Vec<_>>()
+    };
+    let rigid_sim = response(1, chain);
+    for (segments, structure) in [(20, chain), (1, Structure::Modal { modes_per_plane: 3 })] {
+        let flex_sim = response(segments, structure);
+        for (k, limit) in [(200, 0.02), (300, 0.035)] {
+            assert!((flex_sim[k][0] - aero_lin[k][0]).abs() < 1e-9, "samples at the same times");
+            for (c, name) in [(1, "theta"), (2, "q")] {
+                let sim = flex_sim[k][c] / rigid_sim[k][c];
+                let (with, without) = (aero_lin[k][c] / rigid_lin[k][c], paper_lin[k][c] / rigid_lin[k][c]);
+                println!(
+                    "{structure:?}, {name} at {} s: simulator flexible / rigid {sim:.4}, aeroelastic LILA3D {with:.4}, paper's {without:.4}",
+                    flex_sim[k][0]
+                );
+                assert!(
+                    (sim - with).abs() < limit,
+                    "{structure:?}, {name} at {} s: {sim} against {with}",
+                    flex_sim[k][0]
+                );
+                if k == 300 {
+                    assert!(
+                        (sim - without).abs() > 0.1,
+                        "{structure:?}, {name}: the paper's model {without} too close"
+                    );
+                }
+            }
+        }
+    }
 }
