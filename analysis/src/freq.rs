@@ -25,6 +25,16 @@ use crate::state_space::{AnalysisError, StateSpace};
 /// for a per-frequency LU solve: with κ = 1e8 the modal response keeps about 8 digits.
 pub const MODAL_CONDITION_LIMIT: f64 = 1e8;
 
+/// Above this backward error of an eigenpair, ‖A v − λ v‖₁ / (‖A‖₁ ‖v‖₁), the modal form is
+/// abandoned for the LU solve as above. A backward-stable eigensolver leaves about n·ε (Golub &
+/// Van Loan §7.5.6), and the condition test alone assumes that it did. faer 0.24's eigenvectors
+/// at an exactly repeated complex pair can be far off (their back-substitution through the
+/// Schur form's singular 2 × 2 block; the same observation in SauersML/gam issue 2951): on the
+/// flexible launcher's loop at the plant input, whose two channels carry identical roll-off
+/// filters, 3.2e-4 at (5 s, −30 deg/s), with κ₁(V) = 1.1e6 well inside its limit, and the modal
+/// response 7.4 times off at 8.4 rad/s; at (5 s, +30 deg/s) 2.2e-5 and 4e-4 off (2026-12-25).
+pub const MODAL_RESIDUAL_LIMIT: f64 = 1e-10;
+
 /// A pole λ counts as lying on the imaginary axis at the grid frequency ω when
 /// |jω − λ| ≤ AXIS_TOLERANCE · max(1, ω). Set near √ε because the eigenvalues of a
 /// defective block are only that accurate (Golub & Van Loan §7.2).
@@ -96,6 +106,24 @@ fn norm1(x: &Mat<Complex64>) -> f64 {
     (0..x.ncols()).map(|j| (0..x.nrows()).map(|i| x[(i, j)].norm()).sum::<f64>()).fold(0.0, f64::max)
 }
 
+/// The largest backward error ‖A vₖ − λₖ vₖ‖₁ / (‖A‖₁ ‖vₖ‖₁) over the eigenpairs (NaN-propagating).
+fn eigenpair_backward_error(a: &Mat<f64>, v: &Mat<Complex64>, poles: &[Complex64]) -> f64 {
+    let norm_a = (0..a.ncols()).map(|j| (0..a.nrows()).map(|i| a[(i, j)].abs()).sum::<f64>()).fold(0.0, f64::max);
+    let av = &to_complex(a) * v;
+    let mut worst: f64 = 0.0;
+    for (k, &l) in poles.iter().enumerate() {
+        let r: f64 = (0..v.nrows()).map(|i| (av[(i, k)] - v[(i, k)] * l).norm()).sum();
+        let vk: f64 = (0..v.nrows()).map(|i| v[(i, k)].norm()).sum();
+        let e = r / (norm_a * vk);
+        worst = if e.is_nan() || worst.is_nan() { f64::NAN } else { worst.max(e) };
+    }
+    if norm_a == 0.0 {
+        0.0
+    } else {
+        worst
+    }
+}
+
 /// |re| + |im|: a modulus within √2, without the square root.
 fn l1(z: Complex64) -> f64 {
     z.re.abs() + z.im.abs()
@@ -137,6 +165,10 @@ impl FrequencyEvaluator {
         };
         let v = evd.U().to_owned();
         let poles: Vec<Complex64> = (0..n).map(|k| evd.S()[k]).collect();
+        let backward = eigenpair_backward_error(&ss.a, &v, &poles);
+        if backward.is_nan() || backward > MODAL_RESIDUAL_LIMIT {
+            return Ok(Self::assemble(ss, Some(poles), None));
+        }
         // κ₁(V) = ‖V‖₁‖V⁻¹‖₁ exactly, from the explicit inverse that V⁻¹B needs anyway; a singular
         // V yields inf/NaN and so fails the test below.
         let v_inv = faer::linalg::solvers::DenseSolveCore::inverse(&v.partial_piv_lu());
@@ -490,6 +522,84 @@ mod tests {
             }
         }
         assert!(FrequencyEvaluator::new(&sys).unwrap().is_modal());
+    }
+
+    /// Two identical second-order filters (the roll-off of both loops: an exactly repeated,
+    /// semisimple complex pair, −11.2 ± 11.43j) and a first-order lag, mixed by a similarity T:
+    /// the response is C T blkdiag((jω − F)⁻¹, (jω − F)⁻¹, 1/(jω + 3)) T⁻¹ B in closed form, whatever
+    /// the eigensolver returns for the repeated pair (the modal form is used only where its
+    /// eigenpairs pass the backward-error test; the LU solve otherwise). Measured: the worst
+    /// relative error over the seeds is printed.
+    #[test]
+    fn repeated_complex_pair_response_matches_closed_form() {
+        let (wn, z) = (16.0, 0.7);
+        let f = [[0.0, 1.0], [-wn * wn, -2.0 * z * wn]];
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut rejected = 0;
+        let mut worst: f64 = 0.0;
+        for _ in 0..20 {
+            let t = Mat::from_fn(5, 5, |i, j| if i == j { 2.0 } else { 0.0 } + rnd());
+            let t_inv = faer::linalg::solvers::DenseSolveCore::inverse(&t.partial_piv_lu());
+            let mut blk = Mat::<f64>::zeros(5, 5);
+            for k in 0..2 {
+                for (i, row) in f.iter().enumerate() {
+                    for (j, &x) in row.iter().enumerate() {
+                        blk[(2 * k + i, 2 * k + j)] = x;
+                    }
+                }
+            }
+            blk[(4, 4)] = -3.0;
+            let (b, c) = (Mat::from_fn(5, 2, |_, _| rnd()), Mat::from_fn(2, 5, |_, _| rnd()));
+            let sys = ss(&(&t * &blk) * &t_inv, b.clone(), c.clone(), Mat::zeros(2, 2));
+            let ev = FrequencyEvaluator::new(&sys).unwrap();
+            rejected += usize::from(!ev.is_modal());
+            let (ct, tb) = (to_complex(&(&c * &t)), to_complex(&(&t_inv * &b)));
+            for w in [1.0, 8.4, 11.43, 16.0, 40.0] {
+                // (jω − F)⁻¹ = adj / det for the companion block
+                let s = j(w);
+                let det = s * s + 2.0 * z * wn * s + wn * wn;
+                let inv_f = [[(s + 2.0 * z * wn) / det, 1.0 / det], [-wn * wn / det, s / det]];
+                let mut resolvent = Mat::<Complex64>::zeros(5, 5);
+                for k in 0..2 {
+                    for (i, row) in inv_f.iter().enumerate() {
+                        for (jj, &x) in row.iter().enumerate() {
+                            resolvent[(2 * k + i, 2 * k + jj)] = x;
+                        }
+                    }
+                }
+                resolvent[(4, 4)] = (s + 3.0).inv();
+                let exact = &(&ct * &resolvent) * &tb;
+                let got = ev.eval(w);
+                let size =
+                    (0..2).flat_map(|i| (0..2).map(move |jj| (i, jj))).map(|ij| exact[ij].norm()).fold(0.0, f64::max);
+                let err = (0..2)
+                    .flat_map(|i| (0..2).map(move |jj| (i, jj)))
+                    .map(|ij| (got[ij] - exact[ij]).norm())
+                    .fold(0.0, f64::max);
+                worst = worst.max(err / size);
+                assert!(err <= 1e-9 * size, "ω = {w}: error {err:e} of {size:e} (modal form {})", ev.is_modal());
+            }
+        }
+        println!("20 mixed repeated pairs: worst relative error {worst:e}, {rejected} left to the LU solve");
+    }
+
+    /// A wrong eigenvector fails the backward-error test that keeps such a basis out of the modal
+    /// form: the test itself, on a hand-made decomposition.
+    #[test]
+    fn eigenpair_backward_error_sees_a_wrong_eigenvector() {
+        let a = mat(2, 2, &[-1.0, 0.0, 0.0, -2.0]);
+        let poles = [Complex64::new(-1.0, 0.0), Complex64::new(-2.0, 0.0)];
+        let good = to_complex(&mat(2, 2, &[1.0, 0.0, 0.0, 1.0]));
+        assert_eq!(eigenpair_backward_error(&a, &good, &poles), 0.0);
+        // the second column tilted by 1e-3 towards the first: ‖A v − λ v‖₁ = 1e-3, ‖A‖₁ = 2
+        let tilted = to_complex(&mat(2, 2, &[1.0, 1e-3, 0.0, 1.0]));
+        let e = eigenpair_backward_error(&a, &tilted, &poles);
+        assert!((e - 1e-3 / (2.0 * 1.001)).abs() < 1e-15, "{e}");
+        assert!(eigenpair_backward_error(&a, &to_complex(&mat(2, 2, &[f64::NAN, 0.0, 0.0, 1.0])), &poles).is_nan());
     }
 
     /// ωn²/(s² + 2ζωn s + ωn²) in companion form, plus a feed-through D.

@@ -59,6 +59,38 @@ fn lila3d_json_has_the_documented_schema() {
     assert_eq!(v["inputs"], serde_json::json!(["delta_c", "w_wind", "eps_c", "v_wind"]));
 }
 
+/// `--aeroelastic`: the flexible model's states with the coupling the paper neglects (the
+/// distributed load on the deformed body); without it the modes see no incidence at all.
+#[test]
+fn lila3d_aeroelastic_is_the_flexible_model_with_the_coupling() {
+    let model = |flag: &str| {
+        let o = synth(&["lila3d", "--t", "55", "--p0", "20", flag, "--format", "json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let (flex, aero) = (model("--flex"), model("--aeroelastic"));
+    assert_eq!(aero["kind"], "aeroelastic");
+    assert_eq!(aero["states"], flex["states"]);
+    let states: Vec<&str> = flex["states"].as_array().unwrap().iter().map(|s| s.as_str().unwrap()).collect();
+    let at = |m: &serde_json::Value, r: &str, c: &str| {
+        let (i, j) = (states.iter().position(|s| *s == r).unwrap(), states.iter().position(|s| *s == c).unwrap());
+        m["a"][i][j].as_f64().unwrap()
+    };
+    // the first mode's generalised force from the incidence, and its aerodynamic stiffness
+    assert_eq!(at(&flex, "xi1_dot", "w"), 0.0);
+    assert!(at(&aero, "xi1_dot", "w") > 0.1, "{}", at(&aero, "xi1_dot", "w"));
+    let (k_flex, k_aero) = (at(&flex, "xi1_dot", "xi1"), at(&aero, "xi1_dot", "xi1"));
+    assert!((0.95..0.99).contains(&(k_aero / k_flex)), "{k_flex} against {k_aero}");
+    // the rigid-body entries the paper's model already has are the same (another quadrature:
+    // to rounding)
+    let (m_flex, m_aero) = (at(&flex, "q", "w"), at(&aero, "q", "w"));
+    assert!((m_aero - m_flex).abs() < 1e-9 * m_flex.abs(), "{m_flex} against {m_aero}");
+    let o = synth(&["lila3d", "--t", "55", "--p0", "20", "--rigid", "--aeroelastic"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+}
+
 #[test]
 fn lila3d_csv_and_npz_agree_with_json() {
     let o = synth(&["lila3d", "--t", "35", "--p0", "-10", "--format", "json"]);

@@ -265,6 +265,29 @@ fn the_mirrored_table_gives_the_same_loops_at_opposite_roll_rates() {
         assert!(d < 1e-9, "({t_s} s, ±{p0}): {d:e}");
         assert!(d_even > 1e-4, "({t_s} s, ±{p0}): the even table is as symmetric ({d_even:e})");
     }
+    // So are the multi-loop disk margins, at the plant input and output. Until 2026-12-25 they
+    // were not on the flexible models: the two identical roll-off filters give an exactly
+    // repeated pole pair whose eigenvectors faer returned far off, and the modal frequency
+    // response built on them gave α = 0.0067 at (5 s, −30 deg/s) against 0.540 at +30 (0.4253 at
+    // (5 s, 0), 0.3160 against 0.3236 at (75 s, ±10)); now such a basis is refused
+    // (`analysis::freq::MODAL_RESIDUAL_LIMIT`).
+    let omega = analysis::freq::log_grid(1e-3, 1e3, 2000);
+    let disk = |t_s: f64, p0: f64| {
+        let lila = models::lila3d(&v, &t, t_s, p0, models::Kind::Flexible).unwrap();
+        let plant = synth::rmc::analysed_plant(&fin.gains, &lila);
+        let k = gain_matrix(&fin.gains, p0, t_s);
+        [synth::loops::loop_at_plant_input(&plant, &k), synth::loops::loop_at_plant_output(&plant, &k)]
+            .map(|l| analysis::disk_margin::disk_margin_multiloop(&l, &omega).unwrap())
+    };
+    for (t_s, p0) in [(5.0, 30.0), (75.0, 10.0)] {
+        let (plus, minus) = (disk(t_s, p0), disk(t_s, -p0));
+        println!("({t_s} s, ±{p0} deg/s, flexible): multi-loop disk margins {plus:?} and {minus:?}");
+        for (a, b) in plus.iter().zip(&minus) {
+            assert!((a - b).abs() < 1e-6 * a, "({t_s} s, ±{p0}): {plus:?} against {minus:?}");
+        }
+    }
+    let at_zero = disk(5.0, 0.0);
+    assert!(at_zero[0] > 0.5, "(5 s, 0): {at_zero:?}");
 }
 
 /// What `final.toml` reaches on the rigid grid (T = 5..95 s, P0 = −30..30 deg/s, roll-off in the
