@@ -22,7 +22,7 @@ pub fn design_model(lila: &Lila3d) -> StateSpace {
     let n = ss.n_states();
     let (u_pitch, u_yaw) = match lila.kind {
         Kind::Rigid => (idx(&ss.inputs, "delta"), idx(&ss.inputs, "eps")),
-        Kind::Flexible => (idx(&ss.inputs, "delta_c"), idx(&ss.inputs, "eps_c")),
+        Kind::Flexible | Kind::Aeroelastic => (idx(&ss.inputs, "delta_c"), idx(&ss.inputs, "eps_c")),
     };
     let (y_psi, y_theta) = (idx(&ss.outputs, "psi"), idx(&ss.outputs, "theta"));
     // new state k takes old state map[k], or is an integrator (None)
@@ -74,7 +74,7 @@ pub fn design_model(lila: &Lila3d) -> StateSpace {
     });
     let inputs = match lila.kind {
         Kind::Rigid => vec!["delta".to_string(), "eps".to_string()],
-        Kind::Flexible => vec!["delta_c".to_string(), "eps_c".to_string()],
+        Kind::Flexible | Kind::Aeroelastic => vec!["delta_c".to_string(), "eps_c".to_string()],
     };
     StateSpace::new(a, b, c, d, names, inputs, DESIGN_OUTPUTS.iter().map(|s| s.to_string()).collect())
         .expect("design model dimensions")

@@ -22,12 +22,22 @@ use crate::trajectory::Trajectory;
 use crate::trim::{trim, TrimPoint};
 use crate::vehicle::Vehicle;
 
-/// Rigid (6 states) or flexible (actuators and bending added).
+/// Rigid (6 states) or flexible (actuators and bending added), the flexible one as the paper
+/// writes it or with the aeroelastic coupling it neglects (the same states;
+/// [`Nolila3d::with_aeroelastic_coupling`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kind {
     Rigid,
     Flexible,
+    Aeroelastic,
+}
+
+impl Kind {
+    /// Whether the model carries the actuators and the bending modes.
+    pub fn has_bending(self) -> bool {
+        self != Kind::Rigid
+    }
 }
 
 /// One member of the LILA3D family.
@@ -79,7 +89,7 @@ fn layout(kind: Kind, ne: usize) -> Layout {
             ("eps".into(), Var::State(ix::EPS)),
             ("v_wind".into(), Var::Input(iu::V_WIND)),
         ],
-        Kind::Flexible => {
+        Kind::Flexible | Kind::Aeroelastic => {
             for (n, i) in
                 [("delta", ix::DELTA), ("delta_dot", ix::DELTA_DOT), ("eps", ix::EPS), ("eps_dot", ix::EPS_DOT)]
             {
@@ -109,11 +119,13 @@ pub const OUTPUTS: [&str; 6] = ["v", "r", "psi", "w", "q", "theta"];
 
 /// The NOLILA3D model of a kind at flight time T.
 pub fn nolila3d_for(vehicle: &Vehicle, t_s: f64, kind: Kind) -> Result<Nolila3d<'_>, ModelError> {
-    let modes = match kind {
-        Kind::Rigid => Vec::new(),
-        Kind::Flexible => bending_modes(vehicle, t_s)?,
-    };
-    Nolila3d::frozen(vehicle, t_s, modes, RollMode::Fixed)
+    let modes = if kind.has_bending() { bending_modes(vehicle, t_s)? } else { Vec::new() };
+    let model = Nolila3d::frozen(vehicle, t_s, modes, RollMode::Fixed)?;
+    if kind == Kind::Aeroelastic {
+        model.with_aeroelastic_coupling()
+    } else {
+        Ok(model)
+    }
 }
 
 /// Trim and linearise NOLILA3D numerically at (T, P0).
@@ -137,6 +149,15 @@ pub fn lila3d_of(model: &Nolila3d, trajectory: &Trajectory, p0_deg_s: f64, kind:
 
 /// Central-difference Jacobians with a Richardson step, about the trim point.
 pub fn linearise(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<StateSpace, ModelError> {
+    if (kind == Kind::Aeroelastic) != model.is_aeroelastic() {
+        return Err(ModelError::Aeroelastic {
+            t_s: model.t_s,
+            reason: format!(
+                "a {kind:?} linearisation of a model {} the coupling",
+                if model.is_aeroelastic() { "with" } else { "without" }
+            ),
+        });
+    }
     let (states, inputs) = layout(kind, model.ne());
     let (n, m) = (states.len(), inputs.len());
     let nx = model.n_states();

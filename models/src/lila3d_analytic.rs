@@ -33,7 +33,7 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
     let v = model.vehicle;
     let g = &v.geometry;
     let mp = &model.mass;
-    let modes: &[crate::flex::ModalData] = if kind == Kind::Flexible { &model.modes } else { &[] };
+    let modes: &[crate::flex::ModalData] = if kind.has_bending() { &model.modes } else { &[] };
     let ne = modes.len();
     let (state_names, input_names) = names(kind, ne);
     let (n, m) = (state_names.len(), input_names.len());
@@ -95,7 +95,7 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
         list.push((col, df, dr.cross(&f_t) + r_t.cross(&df)));
     };
     let zero = Vector3::zeros();
-    if kind == Kind::Flexible {
+    if kind.has_bending() {
         push(&mut thrust_partials, s("delta"), tc * dir_d, zero);
         push(&mut thrust_partials, s("eps"), tc * dir_e, zero);
         for (j, md) in modes.iter().enumerate() {
@@ -151,7 +151,7 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
                 b[(ir, col)] = dm.z / izz;
             }
         }
-        Kind::Flexible => {
+        Kind::Flexible | Kind::Aeroelastic => {
             let act = &v.actuator;
             let (wa, za) = (act.natural_frequency_rad_s, act.damping_ratio);
             // Eq. 3-14
@@ -309,10 +309,10 @@ mod tests {
         let v = Vehicle::embedded().unwrap();
         let tr = Trajectory::integrate(&v).unwrap();
         for &t in &[15.0, 55.0, 95.0] {
-            let model = nolila3d_for(&v, t, Kind::Flexible).unwrap().with_aeroelastic_coupling().unwrap();
+            let model = nolila3d_for(&v, t, Kind::Aeroelastic).unwrap();
             for &p0 in &[0.0, 20.0] {
-                let num = lila3d_of(&model, &tr, p0, Kind::Flexible).unwrap();
-                let ana = lila3d_analytic(&model, &num.trim, Kind::Flexible).unwrap();
+                let num = lila3d_of(&model, &tr, p0, Kind::Aeroelastic).unwrap();
+                let ana = lila3d_analytic(&model, &num.trim, Kind::Aeroelastic).unwrap();
                 let ss = &num.ss;
                 let label = format!("aeroelastic T={t} P0={p0}");
                 worst(&format!("{label} A"), &ss.a, &ana.a, (&ss.states, &ss.states));

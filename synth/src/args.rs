@@ -73,11 +73,15 @@ pub struct Lila3dArgs {
     #[arg(long = "p0", value_name = "P0_DEG_S", allow_negative_numbers = true)]
     pub p0_deg_s: f64,
     /// The rigid model (6 states; the default).
-    #[arg(long, conflicts_with = "flex")]
+    #[arg(long, conflicts_with_all = ["flex", "aeroelastic"])]
     pub rigid: bool,
     /// The flexible model (actuators and bending added).
     #[arg(long)]
     pub flex: bool,
+    /// The flexible model with the aeroelastic coupling the paper neglects: the distributed
+    /// load on the deformed, moving body (docs/vehicle.md). Implies --flex.
+    #[arg(long)]
+    pub aeroelastic: bool,
     /// The design model instead: the integrals of ψ and θ added, inputs the
     /// two (commanded) deflections, states [v, r, ψ, ∫ψ, w, q, θ, ∫θ, ...].
     #[arg(long)]
@@ -106,6 +110,10 @@ pub struct PolesArgs {
     /// Flexible models (rigid when absent).
     #[arg(long)]
     pub flex: bool,
+    /// The flexible model with the aeroelastic coupling the paper neglects: the distributed
+    /// load on the deformed, moving body (docs/vehicle.md). Implies --flex.
+    #[arg(long)]
+    pub aeroelastic: bool,
     /// Output directory.
     #[arg(long, default_value = "out/poles", value_name = "DIR")]
     pub out: PathBuf,
@@ -190,6 +198,10 @@ pub struct MarginsArgs {
     /// Flexible models (actuators and bending; bending-mode margins added).
     #[arg(long)]
     pub flex: bool,
+    /// The flexible model with the aeroelastic coupling the paper neglects: the distributed
+    /// load on the deformed, moving body (docs/vehicle.md). Implies --flex.
+    #[arg(long)]
+    pub aeroelastic: bool,
     /// Output format.
     #[arg(long, value_enum, default_value = "md")]
     pub format: MarginFormat,
@@ -330,6 +342,10 @@ pub struct MuArgs {
     /// Flexible models (actuators and bending).
     #[arg(long)]
     pub flex: bool,
+    /// The flexible model with the aeroelastic coupling the paper neglects: the distributed
+    /// load on the deformed, moving body (docs/vehicle.md). Implies --flex.
+    #[arg(long)]
+    pub aeroelastic: bool,
     /// Points of the logarithmic frequency grid.
     #[arg(long, default_value_t = 40)]
     pub points: usize,

@@ -22,7 +22,6 @@ use analysis::mu::{check_destabilising, BlockStructure};
 use analysis::uncertain::{Lft, ParametricModel, UncertainError, UncertainParameter};
 use faer::{c64, Mat};
 use models::lila3d::lila3d_of;
-use models::nolila3d::{Nolila3d, RollMode};
 use models::{Kind, Trajectory, Vehicle};
 use num_complex::Complex64;
 use serde::Serialize;
@@ -76,7 +75,7 @@ impl Uncertainty {
     /// (−d, d), the relative ranges as given; omega and zeta only on flexible models.
     fn parameters(&self, kind: Kind) -> Vec<(Acts, (f64, f64))> {
         let symmetric = |d: Option<f64>| d.map(|d| (-d, d));
-        let bending = kind == Kind::Flexible;
+        let bending = kind.has_bending();
         [
             (Acts::P0, symmetric(self.p0_deg_s)),
             (Acts::T, symmetric(self.t_s)),
@@ -173,15 +172,13 @@ fn closed_loop_at(
     omega_scale: f64,
     zeta_scale: f64,
 ) -> Result<Mat<f64>, String> {
-    let mut modes = match kind {
-        Kind::Rigid => Vec::new(),
-        Kind::Flexible => models::flex::bending_modes(vehicle, t_s).map_err(|e| e.to_string())?,
-    };
-    for m in &mut modes {
+    // the aeroelastic coupling takes the beam's shapes at the nominal modes; the scaled
+    // frequencies and damping keep those shapes
+    let mut model = models::lila3d::nolila3d_for(vehicle, t_s, kind).map_err(|e| e.to_string())?;
+    for m in &mut model.modes {
         m.omega_rad_s *= omega_scale;
         m.damping_ratio *= zeta_scale;
     }
-    let mut model = Nolila3d::frozen(vehicle, t_s, modes, RollMode::Fixed).map_err(|e| e.to_string())?;
     model.aero_scale = aero_scale;
     let lila = lila3d_of(&model, trajectory, p0_deg_s, kind).map_err(|e| e.to_string())?;
     let plant = analysed_plant(gains, &lila);

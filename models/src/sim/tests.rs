@@ -727,8 +727,7 @@ fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
     let model = |kind| nolila3d_for(&v, t0, kind).unwrap();
     let rigid_lin = rigid_lila3d_step(&v, &lila3d_of(&model(Kind::Rigid), &tr, 0.0, Kind::Rigid).unwrap().ss, step);
     let paper = lila3d_of(&model(Kind::Flexible), &tr, 0.0, Kind::Flexible).unwrap();
-    let coupled = model(Kind::Flexible).with_aeroelastic_coupling().unwrap();
-    let aero = lila3d_of(&coupled, &tr, 0.0, Kind::Flexible).unwrap();
+    let aero = lila3d_of(&model(Kind::Aeroelastic), &tr, 0.0, Kind::Aeroelastic).unwrap();
     let unstable = |l: &crate::lila3d::Lila3d| nan_max(l.ss.poles().unwrap().iter().map(|z| z.re));
     println!("unstable pole: paper's model {:.4}, aeroelastic {:.4} rad/s", unstable(&paper), unstable(&aero));
     let (paper_lin, aero_lin) = (flexible_lila3d_step(&paper.ss, step), flexible_lila3d_step(&aero.ss, step));

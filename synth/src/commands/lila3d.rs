@@ -52,7 +52,7 @@ pub fn run(cli: &Cli, args: &Lila3dArgs) -> Result<()> {
         }
         .into());
     }
-    let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
+    let kind = crate::commands::model_kind(args.flex, args.aeroelastic);
     let (vehicle, tr) = vehicle_and_trajectory(cli)?;
     let mut model = lila3d(&vehicle, &tr, args.t_s, args.p0_deg_s, kind)?;
     if args.design {

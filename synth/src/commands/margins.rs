@@ -60,7 +60,9 @@ pub fn margins_of(
         let plant = analysed_plant(gains, lila);
         let k = gain_matrix(gains, lila.p0_deg_s, lila.t_s);
         let modes: Vec<f64> = match grid.kind {
-            Kind::Flexible => models::flex::bending_modes(vehicle, lila.t_s)?.iter().map(|m| m.omega_rad_s).collect(),
+            Kind::Flexible | Kind::Aeroelastic => {
+                models::flex::bending_modes(vehicle, lila.t_s)?.iter().map(|m| m.omega_rad_s).collect()
+            }
             Kind::Rigid => Vec::new(),
         };
         let mut loops = Vec::new();
@@ -199,7 +201,7 @@ pub fn bode_panels(l: &analysis::StateSpace, omega: &[f64], lm: &LoopJson, title
 pub fn run(cli: &Cli, args: &MarginsArgs) -> Result<()> {
     let (vehicle, tr) = vehicle_and_trajectory(cli)?;
     let gains = GainSchedule::from_file(&args.grid.gains)?;
-    let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
+    let kind = crate::commands::model_kind(args.flex, args.aeroelastic);
     let grid = crate::commands::build_grid(&vehicle, &tr, &args.grid.t_s, &args.grid.p0_deg_s, kind)?;
     let omega = log_grid(1e-3, 1e3, 2000);
     let json = MarginsJson {

@@ -37,6 +37,15 @@ pub fn vehicle_and_trajectory(cli: &Cli) -> Result<(Vehicle, Trajectory)> {
     Ok((v, tr))
 }
 
+/// The model kind of the `--flex` and `--aeroelastic` flags (`--aeroelastic` implies `--flex`).
+pub fn model_kind(flex: bool, aeroelastic: bool) -> models::Kind {
+    match (flex, aeroelastic) {
+        (_, true) => models::Kind::Aeroelastic,
+        (true, false) => models::Kind::Flexible,
+        (false, false) => models::Kind::Rigid,
+    }
+}
+
 /// The LILA3D grid of the flight times × roll rates, with a progress bar (one step per flight time)
 /// on a terminal.
 pub fn build_grid(
@@ -49,6 +58,7 @@ pub fn build_grid(
     let label = match kind {
         models::Kind::Rigid => "rigid models",
         models::Kind::Flexible => "flexible models",
+        models::Kind::Aeroelastic => "aeroelastic models",
     };
     let progress = std::sync::Mutex::new(synth::progress::Progress::new(label, t_s.len()));
     models::ModelGrid::build_with_progress(vehicle, tr, t_s, p0_deg_s, kind, &|| {

@@ -428,7 +428,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
             "give flight times within the vehicle data",
         ));
     }
-    let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
+    let kind = crate::commands::model_kind(args.flex, args.aeroelastic);
     check_brute(args.brute, &unc, kind)?;
     let mut stage = Staging::new(&args.out)?;
     let mut table = Vec::new();

@@ -25,7 +25,7 @@ struct ModelPoles {
 }
 
 pub fn run(cli: &Cli, args: &PolesArgs) -> Result<()> {
-    let kind = if args.flex { Kind::Flexible } else { Kind::Rigid };
+    let kind = crate::commands::model_kind(args.flex, args.aeroelastic);
     let (vehicle, tr) = vehicle_and_trajectory(cli)?;
     let grid = crate::commands::build_grid(&vehicle, &tr, &args.t_s, &args.p0_deg_s, kind)?;
     let mut json = PolesJson { kind, models: Vec::new() };
