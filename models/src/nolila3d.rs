@@ -275,7 +275,7 @@ impl<'v> Nolila3d<'v> {
             let mut beta = (va + arm * r) / uu;
             if let Some(shapes) = &self.aero_shapes {
                 // the section's elastic velocity (−Σ ξ̇ φ along Z_B) and turn (−Σ ξ φ' about Y_B)
-                for (i, [phi, dphi]) in shapes[p].iter().enumerate() {
+                for (i, [phi, dphi]) in shapes[p].iter().take(ne).enumerate() {
                     let (k, s) = (ix::kappa(i), ix::xi(ne, i));
                     alpha -= phi * x[s + 1] / uu + dphi * x[s];
                     beta -= phi * x[k + 1] / uu + dphi * x[k];
