@@ -585,6 +585,27 @@ mod tests {
             }
         }
         println!("20 mixed repeated pairs: worst relative error {worst:e}, {rejected} left to the LU solve");
+        // the control: the same mixing of two different filters (ωn 16 and 17 rad/s) keeps the
+        // modal form, so the test above does not pass by refusing every decomposition
+        let mut kept = 0;
+        for _ in 0..20 {
+            let t = Mat::from_fn(4, 4, |i, j| if i == j { 2.0 } else { 0.0 } + rnd());
+            let t_inv = faer::linalg::solvers::DenseSolveCore::inverse(&t.partial_piv_lu());
+            let mut blk = Mat::<f64>::zeros(4, 4);
+            for (k, w) in [16.0, 17.0].into_iter().enumerate() {
+                blk[(2 * k, 2 * k + 1)] = 1.0;
+                blk[(2 * k + 1, 2 * k)] = -w * w;
+                blk[(2 * k + 1, 2 * k + 1)] = -2.0 * z * w;
+            }
+            let a = &(&t * &blk) * &t_inv;
+            let evd = a.eigen().unwrap();
+            let poles: Vec<Complex64> = (0..4).map(|k| evd.S()[k]).collect();
+            let backward = eigenpair_backward_error(&a, &evd.U().to_owned(), &poles);
+            let sys = ss(a, Mat::from_fn(4, 1, |_, _| rnd()), Mat::from_fn(1, 4, |_, _| rnd()), Mat::zeros(1, 1));
+            kept += usize::from(FrequencyEvaluator::new(&sys).unwrap().is_modal());
+            assert!(backward < 1e-13, "distinct pairs: backward error {backward:e}");
+        }
+        assert_eq!(kept, 20, "distinct pairs keep the modal form");
     }
 
     /// A wrong eigenvector fails the backward-error test that keeps such a basis out of the modal

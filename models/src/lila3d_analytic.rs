@@ -33,6 +33,15 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
     let v = model.vehicle;
     let g = &v.geometry;
     let mp = &model.mass;
+    if (kind == Kind::Aeroelastic) != model.is_aeroelastic() {
+        return Err(ModelError::Aeroelastic {
+            t_s: model.t_s,
+            reason: format!(
+                "a {kind:?} analytic linearisation of a model {} the coupling",
+                if model.is_aeroelastic() { "with" } else { "without" }
+            ),
+        });
+    }
     let modes: &[crate::flex::ModalData] = if kind.has_bending() { &model.modes } else { &[] };
     let ne = modes.len();
     let (state_names, input_names) = names(kind, ne);
@@ -188,7 +197,8 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
     }
 
     // the aeroelastic coupling (Nolila3d's module doc): ∂α(η)/∂ξ_i = −φ'_i(η), ∂α(η)/∂ξ̇_i =
-    // −φ_i(η)/U0, the same for β(η) with κ_i; F_z = −∫c α, M_y = ∫c (ηCG − η) α, F_y = −∫c β,
+    // −φ_i(η)/U0, ∂α(η)/∂κ_i = −P0 φ_i(η)/U0; ∂β(η)/∂κ_i = −φ'_i(η), ∂β(η)/∂κ̇_i = −φ_i(η)/U0,
+    // ∂β(η)/∂ξ_i = +P0 φ_i(η)/U0; F_z = −∫c α, M_y = ∫c (ηCG − η) α, F_y = −∫c β,
     // M_z = −∫c (ηCG − η) β, Q_ξi = ∫c φ_i α, Q_κi = ∫c φ_i β, c = q̄ S dCN/dα(η)
     if let Some(shapes) = &model.aero_shapes {
         let (iww, ivw) = (inp("w_wind"), inp("v_wind"));
@@ -196,16 +206,20 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
         for (p, &(eta, wt)) in model.quadrature.iter().enumerate() {
             let c = qs * v.normal_force_slope_per_m(&aero, eta) * wt;
             let arm = cg - eta;
-            for (i, &[phi_i, dphi_i]) in shapes[p].iter().enumerate() {
+            for (i, &[phi_i, dphi_i]) in shapes[p].iter().take(modes.len()).enumerate() {
                 let ((xp, xd), (kp, kd)) = (name("xi", i), name("kappa", i));
                 a[(iw, xp)] += c * dphi_i / mass;
                 a[(iw, xd)] += c * phi_i / u0 / mass;
+                a[(iw, kp)] += c * p0 * phi_i / u0 / mass;
                 a[(iq, xp)] -= c * arm * dphi_i / iyy;
                 a[(iq, xd)] -= c * arm * phi_i / u0 / iyy;
+                a[(iq, kp)] -= c * arm * p0 * phi_i / u0 / iyy;
                 a[(iv, kp)] += c * dphi_i / mass;
                 a[(iv, kd)] += c * phi_i / u0 / mass;
+                a[(iv, xp)] -= c * p0 * phi_i / u0 / mass;
                 a[(ir, kp)] += c * arm * dphi_i / izz;
                 a[(ir, kd)] += c * arm * phi_i / u0 / izz;
+                a[(ir, xp)] -= c * arm * p0 * phi_i / u0 / izz;
                 let gm = modes[i].generalized_mass_kg;
                 a[(xd, iw)] += c * phi_i / u0 / gm;
                 b[(xd, iww)] += c * phi_i / u0 / gm;
@@ -213,12 +227,14 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
                 a[(kd, iv)] += c * phi_i / u0 / gm;
                 b[(kd, ivw)] += c * phi_i / u0 / gm;
                 a[(kd, ir)] += c * phi_i * arm / u0 / gm;
-                for (j, &[phi_j, dphi_j]) in shapes[p].iter().enumerate() {
+                for (j, &[phi_j, dphi_j]) in shapes[p].iter().take(modes.len()).enumerate() {
                     let ((xpj, xdj), (kpj, kdj)) = (name("xi", j), name("kappa", j));
                     a[(xd, xpj)] -= c * phi_i * dphi_j / gm;
                     a[(xd, xdj)] -= c * phi_i * phi_j / u0 / gm;
+                    a[(xd, kpj)] -= c * phi_i * p0 * phi_j / u0 / gm;
                     a[(kd, kpj)] -= c * phi_i * dphi_j / gm;
                     a[(kd, kdj)] -= c * phi_i * phi_j / u0 / gm;
+                    a[(kd, xpj)] += c * phi_i * p0 * phi_j / u0 / gm;
                 }
             }
         }
@@ -318,12 +334,15 @@ mod tests {
                 worst(&format!("{label} A"), &ss.a, &ana.a, (&ss.states, &ss.states));
                 worst(&format!("{label} B"), &ss.b, &ana.b, (&ss.states, &ss.inputs));
                 worst(&format!("{label} C"), &ss.c, &ana.c, (&ss.outputs, &ss.states));
+                worst(&format!("{label} D"), &ss.d, &ana.d, (&ss.outputs, &ss.inputs));
+                assert_eq!(ss.states, ana.states);
                 // the paper's model has none of these entries (A[q, ξ1] its thrust part only)
                 let plain = lila3d_of(&nolila3d_for(&v, t, Kind::Flexible).unwrap(), &tr, p0, Kind::Flexible).unwrap();
                 let at = |m: &Mat<f64>, r: &str, c: &str| {
                     m[(ss.states.iter().position(|x| x == r).unwrap(), ss.states.iter().position(|x| x == c).unwrap())]
                 };
-                // (the aerodynamic stiffness on the first mode is a few per mille of ω²)
+                // (the aerodynamic stiffness on the first mode: 0.6 % of ω² at 15 s, 3.3 % at 55 s,
+                // 0.13 % at 95 s)
                 for (r, c, least) in
                     [("q", "xi1", 0.05), ("xi1_dot", "w", 1.0), ("xi1_dot", "xi1", 1e-3), ("w", "xi1_dot", 1.0)]
                 {

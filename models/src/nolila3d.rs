@@ -22,10 +22,17 @@
 //! 3-7: only the thrust excites the modes) and so does this model by default.
 //! [`Nolila3d::with_aeroelastic_coupling`] adds them, for the comparison with
 //! the simulator, which loads the deformed, moving structure: the local
-//! incidence of Eq. 3-3 gains the section's elastic turn and velocity,
-//! α(η) = (W − (ηCG − η) Q − Σ ξ̇_i φ_i(η)) / U − Σ ξ_i φ'_i(η) (and β(η) with
-//! κ_i), and the distributed normal load does work on the modes:
+//! incidence of Eq. 3-3 gains the section's elastic turn and velocity, the
+//! latter with the roll rate's share P × d of the displaced section,
+//! α(η) = (W − (ηCG − η) Q − Σ (ξ̇_i + P κ_i) φ_i(η)) / U − Σ ξ_i φ'_i(η),
+//! β(η) = (V + (ηCG − η) R − Σ (κ̇_i − P ξ_i) φ_i(η)) / U − Σ κ_i φ'_i(η),
+//! and the distributed normal load does work on the modes:
 //! Q_ξi = −∫ f_z φ_i dη = q̄ S ∫ dCN/dα φ_i α dη, Q_κi = q̄ S ∫ dCN/dα φ_i β dη.
+//! The deflection in the moment arms and the section's turn in the force's
+//! direction are second order and left out. The trim keeps ξ = κ = 0: the
+//! generalised force that the programme pitch rate's incidence puts on the
+//! modes there is left as a modal acceleration, not reported (the linear
+//! model is affine in the modal coordinates, so its matrices do not see it).
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -274,11 +281,13 @@ impl<'v> Nolila3d<'v> {
             let mut alpha = (wa - arm * q) / uu; // Eq. 3-3
             let mut beta = (va + arm * r) / uu;
             if let Some(shapes) = &self.aero_shapes {
-                // the section's elastic velocity (−Σ ξ̇ φ along Z_B) and turn (−Σ ξ φ' about Y_B)
+                // the section's elastic velocity (−Σ ξ̇ φ along Z_B, and P × d of its
+                // displacement d = (0, −Σ κ φ, −Σ ξ φ)) and turn (−Σ ξ φ' about Y_B)
+                let roll = x[ix::P];
                 for (i, [phi, dphi]) in shapes[p].iter().take(ne).enumerate() {
                     let (k, s) = (ix::kappa(i), ix::xi(ne, i));
-                    alpha -= phi * x[s + 1] / uu + dphi * x[s];
-                    beta -= phi * x[k + 1] / uu + dphi * x[k];
+                    alpha -= phi * (x[s + 1] + roll * x[k]) / uu + dphi * x[s];
+                    beta -= phi * (x[k + 1] - roll * x[s]) / uu + dphi * x[k];
                 }
                 for (q_aero, [phi, _]) in modal_aero_n.iter_mut().zip(&shapes[p]) {
                     q_aero[0] += qs * dcn * phi * beta;
@@ -401,8 +410,6 @@ mod tests {
     use crate::lila3d::{lila3d_of, nolila3d_for, Kind};
     use crate::trajectory::Trajectory;
 
-    /// The aerodynamic force and moment scale with `aero_scale` and nothing else does:
-    /// (L(1.2) − L(1)) = 0.2 (L(1) − L(0)) component by component, at an incidence.
     /// The coupling refuses modes that are not the beam's at the model's time, naming the mode.
     #[test]
     fn aeroelastic_coupling_refuses_modes_of_another_time() {
@@ -418,6 +425,8 @@ mod tests {
         assert!(own.with_aeroelastic_coupling().unwrap().is_aeroelastic());
     }
 
+    /// The aerodynamic force and moment scale with `aero_scale` and nothing else does:
+    /// (L(1.2) − L(1)) = 0.2 (L(1) − L(0)) component by component, at an incidence.
     #[test]
     fn aero_scale_scales_the_aerodynamic_loads_only() {
         let v = Vehicle::embedded().unwrap();

@@ -431,8 +431,10 @@ impl<'v> Flight<'v> {
                 cz[0] = air[2];
                 cz[1] = -w[1];
                 for k in 0..n {
-                    cy[2 + k] = qd[n + k];
-                    cz[2 + k] = qd[k];
+                    // the deflection rate, and the roll rate's ω × d of the displaced section
+                    // (first order: the roll rate is a flight condition, not a perturbation)
+                    cy[2 + k] = qd[n + k] - w[0] * q[k];
+                    cz[2 + k] = qd[k] + w[0] * q[n + k];
                     cy[2 + MAX_MODES_PER_PLANE + k] = air[0] * q[n + k];
                     cz[2 + MAX_MODES_PER_PLANE + k] = air[0] * q[k];
                 }
@@ -500,13 +502,14 @@ impl<'v> Flight<'v> {
     ///
     /// At a station the normal load is `dF = K s(η) w (b · c)` in each plane, `K = −½ ρ |V| S`,
     /// `s = CNα ((1 − β) s_nose + β s_body)` and `c` the state's coefficients of the lateral air
-    /// velocity across the section (the origin's, the rate times the arm, the deflection rates, the
-    /// section's turn times the axial air speed). The totals the dynamics need (the force, its
-    /// moment about the origin, the modes' generalised forces `Σ φ_k dF` and the axial part
-    /// `Σ θ dF` of the load across the turned sections) are each a row of these moments times
-    /// `c`: two 8 × 8 products per derivative instead of a sum over the stations. The same
+    /// velocity across the section (the origin's, the rate times the arm, the deflection rates
+    /// with the roll rate times the deflection, the section's turn times the axial air speed).
+    /// The totals the dynamics need (the force, its moment about the origin, the modes'
+    /// generalised forces `Σ φ_k dF` and the axial part `Σ θ dF` of the load across the turned
+    /// sections) are each a row of these moments times `c`: two 8 × 8 products per derivative
+    /// instead of a sum over the stations. The same
     /// quadrature to rounding, less the second-order terms the station sum would add (the
-    /// deflection in the moment arm and in `ω × r`).
+    /// deflection in the moment arm, and in `ω × r` but for the roll rate's share).
     ///
     /// The shapes are linear in the table's interpolation weight `w` between two grid times, so
     /// the moments are quadratic in it: per grid interval `G₀ + w G₁ + w² G₂`, taken once at
@@ -903,7 +906,9 @@ mod tests {
             let s = station.section_motion(m.at, 3, &q_m, &v_m);
             let (rate, turn) = (s.deflection_rate, s.turn);
             let r = Vector3::new(p.x_m, 0.0, 0.0);
-            let air = air0 + w.cross(&r) + rate;
+            // the section displaced by d = (0, Σ φ q_yaw, Σ φ q_pitch): the roll rate's ω × d
+            let d: [f64; 2] = std::array::from_fn(|c| (0..3).map(|k| phi[k] * q_m[3 * (1 - c) + k]).sum());
+            let air = air0 + w.cross(&r) + rate + Vector3::new(0.0, -w[0] * d[1], w[0] * d[0]);
             let across = air - turn.cross(&air);
             let slope = Vehicle::normal_force_slope_from_shapes(&aero, p.shapes);
             let df = -0.5 * atm.density_kg_m3 * speed * v.geometry.reference_area_m2 * slope * p.weight_m;

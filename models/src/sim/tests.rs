@@ -709,13 +709,16 @@ fn sim_one_body_launcher_refuses_an_impossible_pitch_inertia() {
 /// | 3 s | θ 1.1082, q 1.1316 | 1.1123, 1.1378 | 1.1278, 1.1619 | 0.9906, 0.9918 |
 ///
 /// So the simulator's flexibility makes the airframe more unstable, by 81 to 91 % of what the
-/// linear aeroelastic model predicts, and the paper's model, whose modes only the thrust excites
-/// (Eq. 3-6, 3-7), predicts none of it. The coupling moves LILA3D's unstable pole from 1.8033 to
-/// 1.8609 rad/s (+3.2 %) and softens the first mode's stiffness by 3.3 % (`lila3d_analytic`'s
-/// test prints the entries). Held: within 0.02 of the aeroelastic ratios at 2 s and 0.035 at 3 s;
-/// the paper's model misses by 0.12 to 0.15 at 3 s. The residual is not explained: the flight
-/// condition that the ratio does not cancel, or what the linear model leaves out (second-order
-/// terms, the chain's discretisation against the beam's modes).
+/// linear aeroelastic model predicts (the increment `sim − 1` over `lin − 1`), and the paper's
+/// model, whose modes only the thrust excites (Eq. 3-6, 3-7), predicts none of it. The coupling
+/// moves LILA3D's unstable pole at 50 s from 1.8033 to 1.8609 rad/s (+3.2 %; at 55 s it
+/// softens the first mode's stiffness by 3.3 %, `lila3d_analytic`'s test prints the entries).
+/// Held: the increment between 75 and 100 % of the linear model's, at both times, for θ and q,
+/// on both structures; the paper's model misses the ratio by more than 0.1 at 3 s. The shortfall
+/// is not explained: the flight condition that the ratio does not cancel, or what the linear
+/// model leaves out (second-order terms, the chain's discretisation against the beam's modes).
+/// The pitch plane only, at P0 = 0 (the yaw plane's terms are the pitch plane's mirror in both
+/// models; their signs are checked by the analytic linearisation only).
 #[test]
 fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
     use super::launcher::Structure;
@@ -740,7 +743,7 @@ fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
     let rigid_sim = response(1, chain);
     for (segments, structure) in [(20, chain), (1, Structure::Modal { modes_per_plane: 3 })] {
         let flex_sim = response(segments, structure);
-        for (k, limit) in [(200, 0.02), (300, 0.035)] {
+        for k in [200, 300] {
             assert!((flex_sim[k][0] - aero_lin[k][0]).abs() < 1e-9, "samples at the same times");
             for (c, name) in [(1, "theta"), (2, "q")] {
                 let sim = flex_sim[k][c] / rigid_sim[k][c];
@@ -749,9 +752,10 @@ fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
                     "{structure:?}, {name} at {} s: simulator flexible / rigid {sim:.4}, aeroelastic LILA3D {with:.4}, paper's {without:.4}",
                     flex_sim[k][0]
                 );
+                let share = (sim - 1.0) / (with - 1.0);
                 assert!(
-                    (sim - with).abs() < limit,
-                    "{structure:?}, {name} at {} s: {sim} against {with}",
+                    (0.75..=1.0).contains(&share),
+                    "{structure:?}, {name} at {} s: {sim} against {with}, {share:.3} of the increment",
                     flex_sim[k][0]
                 );
                 if k == 300 {
