@@ -165,9 +165,17 @@ fn sim_mass_update_blend_equals_a_fresh_cut_of_the_beam() {
     }
 }
 
+/// The plane a step response is read in: the pitch nozzle's step and (θ, q) at the IMU, or the
+/// yaw nozzle's and (ψ, r).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Plane {
+    Pitch,
+    Yaw,
+}
+
 /// Run the simulator at frozen mass from the nominal state at `t0`, with a
 /// constant command, for `duration_s`; samples (t, θ, q) of the IMU every
-/// 10 ms.
+/// 10 ms, (t, ψ, r) in the yaw plane.
 fn run_frozen(
     v: &Vehicle,
     t0: f64,
@@ -175,6 +183,7 @@ fn run_frozen(
     duration_s: f64,
     segments: usize,
     structure: super::launcher::Structure,
+    plane: Plane,
 ) -> Vec<[f64; 3]> {
     use crate::multibody::Rk4;
     use crate::trajectory::Trajectory;
@@ -193,7 +202,10 @@ fn run_frozen(
     for k in 0..=steps {
         if k % 20 == 0 {
             let m = f.imu(t0 + k as f64 * h, &x).unwrap();
-            out.push([k as f64 * h, m.theta_rad, m.rate_rad_s[1]]);
+            out.push(match plane {
+                Plane::Pitch => [k as f64 * h, m.theta_rad, m.rate_rad_s[1]],
+                Plane::Yaw => [k as f64 * h, m.psi_rad, m.rate_rad_s[2]],
+            });
         }
         if k < steps {
             f.step(&mut rk, t0 + k as f64 * h, &mut x, h).unwrap();
@@ -231,13 +243,23 @@ fn linear_step_response(a: &[Vec<f64>], b: &[f64], c: [&[f64]; 2], d: [f64; 2], 
     out
 }
 
+/// The names of a plane's nozzle command (flexible model), deflection (rigid model) and outputs.
+fn plane_names(plane: Plane) -> (&'static str, &'static str, [&'static str; 2]) {
+    match plane {
+        Plane::Pitch => ("delta_c", "delta", ["theta", "q"]),
+        Plane::Yaw => ("eps_c", "eps", ["psi", "r"]),
+    }
+}
+
 /// The flexible LILA3D's (t, θ, q) response to a commanded pitch-nozzle step of `step_rad`
-/// through its own actuator states, over 3 s (as [`linear_step_response`]).
-fn flexible_lila3d_step(lin: &analysis::StateSpace, step_rad: f64) -> Vec<[f64; 3]> {
+/// through its own actuator states, over 3 s (as [`linear_step_response`]); (t, ψ, r) to the
+/// yaw nozzle's.
+fn flexible_lila3d_step(lin: &analysis::StateSpace, step_rad: f64, plane: Plane) -> Vec<[f64; 3]> {
+    let (command, _, outputs) = plane_names(plane);
     let n = lin.a.nrows();
-    let iu = lin.inputs.iter().position(|s| s == "delta_c").unwrap();
+    let iu = lin.inputs.iter().position(|s| s == command).unwrap();
     let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
-    let (ith, iq) = (out("theta"), out("q"));
+    let (ith, iq) = (out(outputs[0]), out(outputs[1]));
     let a: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| lin.a[(i, j)]).collect()).collect();
     let b: Vec<f64> = (0..n).map(|i| lin.b[(i, iu)] * step_rad).collect();
     let c = [ith, iq].map(|o| (0..n).map(|j| lin.c[(o, j)]).collect::<Vec<f64>>());
@@ -246,12 +268,13 @@ fn flexible_lila3d_step(lin: &analysis::StateSpace, step_rad: f64) -> Vec<[f64; 
 
 /// The rigid LILA3D's (t, θ, q) response to the same step, driven through the data file's
 /// second-order actuator (Eq. 3-14: δ̈ = ω²(δ_c − δ) − 2ζω δ̇), whose δ the rigid model takes
-/// as its input: the state [x; δ; δ̇].
-fn rigid_lila3d_step(v: &Vehicle, lin: &analysis::StateSpace, step_rad: f64) -> Vec<[f64; 3]> {
+/// as its input: the state [x; δ; δ̇] (ε in the yaw plane).
+fn rigid_lila3d_step(v: &Vehicle, lin: &analysis::StateSpace, step_rad: f64, plane: Plane) -> Vec<[f64; 3]> {
+    let (_, deflection, outputs) = plane_names(plane);
     let n = lin.a.nrows();
-    let iu = lin.inputs.iter().position(|s| s == "delta").unwrap();
+    let iu = lin.inputs.iter().position(|s| s == deflection).unwrap();
     let out = |name: &str| lin.outputs.iter().position(|s| s == name).unwrap();
-    let (ith, iq) = (out("theta"), out("q"));
+    let (ith, iq) = (out(outputs[0]), out(outputs[1]));
     let (w, z) = (v.actuator.natural_frequency_rad_s, v.actuator.damping_ratio);
     let mut a = vec![vec![0.0; n + 2]; n + 2];
     for (i, row) in a.iter_mut().enumerate().take(n) {
@@ -344,9 +367,9 @@ fn sim_nozzle_step_matches_flexible_lila3d() {
     use super::launcher::Structure;
     let (chain, modal) = (Structure::SegmentChain, Structure::Modal { modes_per_plane: 3 });
     for (t0, segments, structure) in [(50.0, 20, chain), (15.0, 20, chain), (50.0, 12, chain), (50.0, 1, modal)] {
-        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure);
-        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments, structure);
-        let lin_out = flexible_lila3d_step(&lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss, step);
+        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure, Plane::Pitch);
+        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments, structure, Plane::Pitch);
+        let lin_out = flexible_lila3d_step(&lila3d(&v, &tr, t0, 0.0, Kind::Flexible).unwrap().ss, step, Plane::Pitch);
         let err_of =
             step_errors(&format!("{segments} segments ({structure:?}), T = {t0} s"), &base, &stepped, &lin_out);
         if t0 == 50.0 {
@@ -403,9 +426,9 @@ fn sim_rigid_nozzle_step_matches_rigid_lila3d() {
     let tr = Trajectory::integrate(&v).unwrap();
     let (t0, step) = (50.0, 0.1_f64.to_radians());
     let chain = super::launcher::Structure::SegmentChain;
-    let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, 1, chain);
-    let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, 1, chain);
-    let lin_out = rigid_lila3d_step(&v, &lila3d(&v, &tr, t0, 0.0, Kind::Rigid).unwrap().ss, step);
+    let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, 1, chain, Plane::Pitch);
+    let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, 1, chain, Plane::Pitch);
+    let lin_out = rigid_lila3d_step(&v, &lila3d(&v, &tr, t0, 0.0, Kind::Rigid).unwrap().ss, step, Plane::Pitch);
     let err_of = step_errors("rigid launcher, T = 50 s", &base, &stepped, &lin_out);
     for (w, theta_max, q_max) in [(2, 0.05, 0.07), (3, 0.11, 0.15)] {
         assert!(err_of[&("theta", w)] < theta_max && err_of[&("q", w)] < q_max, "{err_of:?}");
@@ -707,18 +730,21 @@ fn sim_one_body_launcher_refuses_an_impossible_pitch_inertia() {
 /// |---|---|---|---|---|
 /// | 2 s | θ 1.0618, q 1.0855 | 1.0630, 1.0906 | 1.0690, 1.1010 | 0.9899, 0.9996 |
 /// | 3 s | θ 1.1082, q 1.1316 | 1.1123, 1.1378 | 1.1278, 1.1619 | 0.9906, 0.9918 |
+/// | 2 s, yaw nozzle | ψ 1.0612, r 1.0855 | 1.0624, 1.0907 | 1.0687, 1.1007 | 0.9899, 0.9996 |
+/// | 3 s, yaw nozzle | ψ 1.0993, r 1.1332 | 1.1028, 1.1395 | 1.1275, 1.1616 | 0.9906, 0.9918 |
 ///
-/// So the simulator's flexibility makes the airframe more unstable, by 81 to 91 % of what the
+/// So the simulator's flexibility makes the airframe more unstable, by 78 to 91 % of what the
 /// linear aeroelastic model predicts (the increment `sim − 1` over `lin − 1`), and the paper's
 /// model, whose modes only the thrust excites (Eq. 3-6, 3-7), predicts none of it. The coupling
 /// moves LILA3D's unstable pole at 50 s from 1.8033 to 1.8609 rad/s (+3.2 %; at 55 s it
 /// softens the first mode's stiffness by 3.3 %, `lila3d_analytic`'s test prints the entries).
-/// Held: the increment between 75 and 100 % of the linear model's, at both times, for θ and q,
-/// on both structures; the paper's model misses the ratio by more than 0.1 at 3 s. The shortfall
+/// Held: the increment between 75 and 100 % of the linear model's, at both times, for both
+/// outputs of both planes, on both structures; the paper's model misses the ratio by more than
+/// 0.1 at 3 s. The shortfall
 /// is not explained: the flight condition that the ratio does not cancel, or what the linear
 /// model leaves out (second-order terms, the chain's discretisation against the beam's modes).
-/// The pitch plane only, at P0 = 0 (the yaw plane's terms are the pitch plane's mirror in both
-/// models; their signs are checked by the analytic linearisation only).
+/// At P0 = 0 only: the roll rate's share of the sections' velocity is checked against the
+/// analytic partials (NOLILA3D) and the station sum (the simulator's modal loads), not here.
 #[test]
 fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
     use super::launcher::Structure;
@@ -728,41 +754,47 @@ fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
     let tr = Trajectory::integrate(&v).unwrap();
     let (t0, step) = (50.0, 0.1_f64.to_radians());
     let model = |kind| nolila3d_for(&v, t0, kind).unwrap();
-    let rigid_lin = rigid_lila3d_step(&v, &lila3d_of(&model(Kind::Rigid), &tr, 0.0, Kind::Rigid).unwrap().ss, step);
+    let rigid = lila3d_of(&model(Kind::Rigid), &tr, 0.0, Kind::Rigid).unwrap();
     let paper = lila3d_of(&model(Kind::Flexible), &tr, 0.0, Kind::Flexible).unwrap();
     let aero = lila3d_of(&model(Kind::Aeroelastic), &tr, 0.0, Kind::Aeroelastic).unwrap();
     let unstable = |l: &crate::lila3d::Lila3d| nan_max(l.ss.poles().unwrap().iter().map(|z| z.re));
     println!("unstable pole: paper's model {:.4}, aeroelastic {:.4} rad/s", unstable(&paper), unstable(&aero));
-    let (paper_lin, aero_lin) = (flexible_lila3d_step(&paper.ss, step), flexible_lila3d_step(&aero.ss, step));
     let chain = Structure::SegmentChain;
-    let response = |segments, structure| {
-        let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure);
-        let stepped = run_frozen(&v, t0, [step, 0.0], 3.0, segments, structure);
-        base.iter().zip(&stepped).map(|(b, s)| [s[0], s[1] - b[1], s[2] - b[2]]).collect::<Vec<_>>()
-    };
-    let rigid_sim = response(1, chain);
-    for (segments, structure) in [(20, chain), (1, Structure::Modal { modes_per_plane: 3 })] {
-        let flex_sim = response(segments, structure);
-        for k in [200, 300] {
-            assert!((flex_sim[k][0] - aero_lin[k][0]).abs() < 1e-9, "samples at the same times");
-            for (c, name) in [(1, "theta"), (2, "q")] {
-                let sim = flex_sim[k][c] / rigid_sim[k][c];
-                let (with, without) = (aero_lin[k][c] / rigid_lin[k][c], paper_lin[k][c] / rigid_lin[k][c]);
-                println!(
+    for plane in [Plane::Pitch, Plane::Yaw] {
+        let command = if plane == Plane::Pitch { [step, 0.0] } else { [0.0, step] };
+        let rigid_lin = rigid_lila3d_step(&v, &rigid.ss, step, plane);
+        let (paper_lin, aero_lin) =
+            (flexible_lila3d_step(&paper.ss, step, plane), flexible_lila3d_step(&aero.ss, step, plane));
+        let response = |segments, structure| {
+            let base = run_frozen(&v, t0, [0.0, 0.0], 3.0, segments, structure, plane);
+            let stepped = run_frozen(&v, t0, command, 3.0, segments, structure, plane);
+            base.iter().zip(&stepped).map(|(b, s)| [s[0], s[1] - b[1], s[2] - b[2]]).collect::<Vec<_>>()
+        };
+        let rigid_sim = response(1, chain);
+        let names = plane_names(plane).2;
+        for (segments, structure) in [(20, chain), (1, Structure::Modal { modes_per_plane: 3 })] {
+            let flex_sim = response(segments, structure);
+            for k in [200, 300] {
+                assert!((flex_sim[k][0] - aero_lin[k][0]).abs() < 1e-9, "samples at the same times");
+                for (c, name) in [(1, names[0]), (2, names[1])] {
+                    let sim = flex_sim[k][c] / rigid_sim[k][c];
+                    let (with, without) = (aero_lin[k][c] / rigid_lin[k][c], paper_lin[k][c] / rigid_lin[k][c]);
+                    println!(
                     "{structure:?}, {name} at {} s: simulator flexible / rigid {sim:.4}, aeroelastic LILA3D {with:.4}, paper's {without:.4}",
                     flex_sim[k][0]
                 );
-                let share = (sim - 1.0) / (with - 1.0);
-                assert!(
-                    (0.75..=1.0).contains(&share),
-                    "{structure:?}, {name} at {} s: {sim} against {with}, {share:.3} of the increment",
-                    flex_sim[k][0]
-                );
-                if k == 300 {
+                    let share = (sim - 1.0) / (with - 1.0);
                     assert!(
-                        (sim - without).abs() > 0.1,
-                        "{structure:?}, {name}: the paper's model {without} too close"
+                        (0.75..=1.0).contains(&share),
+                        "{structure:?}, {name} at {} s: {sim} against {with}, {share:.3} of the increment",
+                        flex_sim[k][0]
                     );
+                    if k == 300 {
+                        assert!(
+                            (sim - without).abs() > 0.1,
+                            "{structure:?}, {name}: the paper's model {without} too close"
+                        );
+                    }
                 }
             }
         }
