@@ -147,17 +147,25 @@ pub fn lila3d_of(model: &Nolila3d, trajectory: &Trajectory, p0_deg_s: f64, kind:
     Ok(Lila3d { t_s: model.t_s, p0_deg_s, kind, ss, trim: tp })
 }
 
+/// Refuses to linearise a model with the aeroelastic coupling as another kind than
+/// [`Kind::Aeroelastic`], or one without it as that kind: the result would say one model and be
+/// the other.
+pub(crate) fn check_coupling(model: &Nolila3d, kind: Kind) -> Result<(), ModelError> {
+    if (kind == Kind::Aeroelastic) == model.is_aeroelastic() {
+        return Ok(());
+    }
+    Err(ModelError::Aeroelastic {
+        t_s: model.t_s,
+        reason: format!(
+            "a {kind:?} linearisation of a model {} the coupling",
+            if model.is_aeroelastic() { "with" } else { "without" }
+        ),
+    })
+}
+
 /// Central-difference Jacobians with a Richardson step, about the trim point.
 pub fn linearise(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<StateSpace, ModelError> {
-    if (kind == Kind::Aeroelastic) != model.is_aeroelastic() {
-        return Err(ModelError::Aeroelastic {
-            t_s: model.t_s,
-            reason: format!(
-                "a {kind:?} linearisation of a model {} the coupling",
-                if model.is_aeroelastic() { "with" } else { "without" }
-            ),
-        });
-    }
+    check_coupling(model, kind)?;
     let (states, inputs) = layout(kind, model.ne());
     let (n, m) = (states.len(), inputs.len());
     let nx = model.n_states();

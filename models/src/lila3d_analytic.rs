@@ -23,7 +23,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::atmosphere::us76;
 use crate::error::ModelError;
-use crate::lila3d::{names, Kind, OUTPUTS};
+use crate::lila3d::{check_coupling, names, Kind, OUTPUTS};
 use crate::nolila3d::{ix, thrust_direction, Nolila3d};
 use crate::trajectory::{delivered_thrust_n, MU_EARTH_M3_S2, R_EARTH_M};
 use crate::trim::TrimPoint;
@@ -33,15 +33,7 @@ pub fn lila3d_analytic(model: &Nolila3d, tp: &TrimPoint, kind: Kind) -> Result<S
     let v = model.vehicle;
     let g = &v.geometry;
     let mp = &model.mass;
-    if (kind == Kind::Aeroelastic) != model.is_aeroelastic() {
-        return Err(ModelError::Aeroelastic {
-            t_s: model.t_s,
-            reason: format!(
-                "a {kind:?} analytic linearisation of a model {} the coupling",
-                if model.is_aeroelastic() { "with" } else { "without" }
-            ),
-        });
-    }
+    check_coupling(model, kind)?;
     let modes: &[crate::flex::ModalData] = if kind.has_bending() { &model.modes } else { &[] };
     let ne = modes.len();
     let (state_names, input_names) = names(kind, ne);
@@ -299,7 +291,7 @@ mod tests {
     fn numerical_and_analytic_linearisations_agree() {
         let v = Vehicle::embedded().unwrap();
         let tr = Trajectory::integrate(&v).unwrap();
-        for kind in [Kind::Rigid, Kind::Flexible] {
+        for kind in [Kind::Rigid, Kind::Flexible, Kind::Aeroelastic] {
             for &t in &[5.0, 15.0, 55.0, 95.0] {
                 let model = nolila3d_for(&v, t, kind).unwrap();
                 for &p0 in &[0.0, 20.0, -50.0] {
@@ -317,25 +309,21 @@ mod tests {
         }
     }
 
-    /// The same with the aeroelastic coupling (`Nolila3d::with_aeroelastic_coupling`): the
-    /// numerical linearisation of the coupled NOLILA3D against the hand-written partials, and the
-    /// coupling's entries are not negligible (else the comparison would check nothing).
+    /// The aeroelastic coupling's entries (`Nolila3d::with_aeroelastic_coupling`), which the test
+    /// above checks against the hand-written partials, are not negligible, else that comparison
+    /// would check nothing; and the analytic builder refuses a kind that is not its model's.
     #[test]
-    fn aeroelastic_linearisations_agree() {
+    fn aeroelastic_entries_are_not_negligible() {
         let v = Vehicle::embedded().unwrap();
         let tr = Trajectory::integrate(&v).unwrap();
         for &t in &[15.0, 55.0, 95.0] {
             let model = nolila3d_for(&v, t, Kind::Aeroelastic).unwrap();
             for &p0 in &[0.0, 20.0] {
                 let num = lila3d_of(&model, &tr, p0, Kind::Aeroelastic).unwrap();
-                let ana = lila3d_analytic(&model, &num.trim, Kind::Aeroelastic).unwrap();
                 let ss = &num.ss;
                 let label = format!("aeroelastic T={t} P0={p0}");
-                worst(&format!("{label} A"), &ss.a, &ana.a, (&ss.states, &ss.states));
-                worst(&format!("{label} B"), &ss.b, &ana.b, (&ss.states, &ss.inputs));
-                worst(&format!("{label} C"), &ss.c, &ana.c, (&ss.outputs, &ss.states));
-                worst(&format!("{label} D"), &ss.d, &ana.d, (&ss.outputs, &ss.inputs));
-                assert_eq!(ss.states, ana.states);
+                let e = lila3d_analytic(&model, &num.trim, Kind::Flexible).unwrap_err().to_string();
+                assert!(e.contains("Flexible") && e.contains("with the coupling"), "{e}");
                 // the paper's model has none of these entries (A[q, ξ1] its thrust part only)
                 let plain = lila3d_of(&nolila3d_for(&v, t, Kind::Flexible).unwrap(), &tr, p0, Kind::Flexible).unwrap();
                 let at = |m: &Mat<f64>, r: &str, c: &str| {
