@@ -91,6 +91,45 @@ fn lila3d_aeroelastic_is_the_flexible_model_with_the_coupling() {
     assert!(o.stdout.is_empty());
 }
 
+/// A vehicle whose modes come from an imported table (pivot and IMU only) cannot give the
+/// aeroelastic model: refused, naming the section it needs, with a hint, and nothing on stdout.
+#[test]
+fn lila3d_aeroelastic_refuses_a_modal_table_vehicle() {
+    let embedded =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/data/vega_like.toml")).unwrap();
+    let mut text = String::new();
+    let mut in_beam = false;
+    for line in embedded.lines() {
+        if line.starts_with('[') {
+            in_beam = line.starts_with("[flexibility.beam") || line.starts_with("[[flexibility.beam");
+        }
+        if !in_beam {
+            text.push_str(line);
+            text.push('\n');
+        }
+    }
+    text.push_str("\n[flexibility.modal_table]\nt_s = [0.0, 110.0]\n");
+    for w in [25.0, 60.0, 110.0] {
+        text.push_str(&format!(
+            "\n[[flexibility.modal_table.mode]]\nomega_rad_s = [{w}, {w}]\ngeneralized_mass_kg = [1000.0, 800.0]\n\
+             phi_pivot = [1.0, 1.0]\ndphi_pivot_per_m = [0.1, 0.1]\nphi_imu = [-0.5, -0.5]\ndphi_imu_per_m = [0.05, 0.05]\n"
+        ));
+    }
+    let dir = tmp("modal_vehicle");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("modal.toml");
+    std::fs::write(&file, text).unwrap();
+    let vehicle = file.to_str().unwrap();
+    let o = synth(&["--vehicle", vehicle, "lila3d", "--t", "55", "--p0", "20", "--flex"]);
+    assert!(o.status.success(), "the table vehicle is valid: {}", stderr(&o));
+    let o = synth(&["--vehicle", vehicle, "lila3d", "--t", "55", "--p0", "20", "--aeroelastic"]);
+    assert_eq!(o.status.code(), Some(2), "bad input: {}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("error: aeroelastic coupling at T = 55 s") && e.contains("[flexibility.beam]"), "{e}");
+    assert!(e.contains("hint: --aeroelastic takes"), "{e}");
+    assert!(o.stdout.is_empty());
+}
+
 #[test]
 fn lila3d_csv_and_npz_agree_with_json() {
     let o = synth(&["lila3d", "--t", "35", "--p0", "-10", "--format", "json"]);
@@ -298,7 +337,7 @@ fn bad_and_infeasible_designs_write_nothing() {
     std::fs::write(&p, text.replacen("[spec]", &format!("{twin}[spec]"), 1)).unwrap();
     let out = dir.join("out");
     let o = synth(&["rmc", "--models", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "bad input: {}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("incompatible") && e.contains("T = 55 s, P0 = 20 deg/s") && e.contains("eigen["), "{e}");
     assert!(!out.exists());

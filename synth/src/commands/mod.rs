@@ -78,6 +78,10 @@ pub fn classify(e: &anyhow::Error) -> (u8, Option<String>) {
                 (EXIT_BAD_INPUT, Some(format!("flight times must lie in the vehicle data, [{min_s}, {max_s}] s")))
             }
             ModelError::NotFinite { .. } => (EXIT_BAD_INPUT, Some("give finite numbers".into())),
+            ModelError::Aeroelastic { .. } => (
+                EXIT_BAD_INPUT,
+                Some("--aeroelastic takes the modes' shapes from the data file's [flexibility.beam]; --flex is the paper's model, without the coupling".into()),
+            ),
             _ => (EXIT_NUMERICAL, None),
         };
     }
