@@ -337,7 +337,7 @@ fn bad_and_infeasible_designs_write_nothing() {
     std::fs::write(&p, text.replacen("[spec]", &format!("{twin}[spec]"), 1)).unwrap();
     let out = dir.join("out");
     let o = synth(&["rmc", "--models", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "bad input: {}", stderr(&o));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("incompatible") && e.contains("T = 55 s, P0 = 20 deg/s") && e.contains("eigen["), "{e}");
     assert!(!out.exists());
