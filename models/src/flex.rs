@@ -83,28 +83,31 @@ pub fn bending_mode_shapes(vehicle: &Vehicle, t_s: f64) -> Result<Vec<BendingMod
     }
 }
 
+/// The beam's modes as the rigid-elastic equations use them: read at the pivot and the IMU,
+/// with the data file's damping ratios.
+pub fn modal_data_of(vehicle: &Vehicle, shapes: &[BendingMode]) -> Vec<ModalData> {
+    let g = &vehicle.geometry;
+    shapes
+        .iter()
+        .zip(&vehicle.flexibility.damping_ratio)
+        .map(|(m, &zeta)| ModalData {
+            omega_rad_s: m.omega_rad_s,
+            damping_ratio: zeta,
+            generalized_mass_kg: m.generalized_mass_kg,
+            phi_pivot: m.phi(g.pivot_station_m),
+            dphi_pivot_per_m: m.dphi_deta(g.pivot_station_m),
+            phi_imu: m.phi(g.imu_station_m),
+            dphi_imu_per_m: m.dphi_deta(g.imu_station_m),
+        })
+        .collect()
+}
+
 /// The first `vehicle.flexibility.modes` bending modes at flight time T.
 pub fn bending_modes(vehicle: &Vehicle, t_s: f64) -> Result<Vec<ModalData>, ModelError> {
     vehicle.check_time(t_s)?;
     let flex = &vehicle.flexibility;
-    let g = &vehicle.geometry;
     match &flex.source {
-        FlexSource::Beam { .. } => {
-            let modes = bending_mode_shapes(vehicle, t_s)?;
-            Ok(modes
-                .iter()
-                .zip(&flex.damping_ratio)
-                .map(|(m, &zeta)| ModalData {
-                    omega_rad_s: m.omega_rad_s,
-                    damping_ratio: zeta,
-                    generalized_mass_kg: m.generalized_mass_kg,
-                    phi_pivot: m.phi(g.pivot_station_m),
-                    dphi_pivot_per_m: m.dphi_deta(g.pivot_station_m),
-                    phi_imu: m.phi(g.imu_station_m),
-                    dphi_imu_per_m: m.dphi_deta(g.imu_station_m),
-                })
-                .collect())
-        }
+        FlexSource::Beam { .. } => Ok(modal_data_of(vehicle, &bending_mode_shapes(vehicle, t_s)?)),
         FlexSource::ModalTable { t, modes } => {
             let (i, w) = Table1::locate(t, t_s);
             let l = |c: &[f64]| c[i] + w * (c[i + 1] - c[i]);

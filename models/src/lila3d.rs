@@ -16,7 +16,7 @@ use faer::Mat;
 use serde::Serialize;
 
 use crate::error::ModelError;
-use crate::flex::bending_modes;
+use crate::flex::{bending_mode_shapes, bending_modes, modal_data_of};
 use crate::nolila3d::{iu, ix, Nolila3d, RollMode};
 use crate::trajectory::Trajectory;
 use crate::trim::{trim, TrimPoint};
@@ -37,6 +37,15 @@ impl Kind {
     /// Whether the model carries the actuators and the bending modes.
     pub fn has_bending(self) -> bool {
         self != Kind::Rigid
+    }
+
+    /// The kind's name in titles and progress labels (as it is serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Rigid => "rigid",
+            Kind::Flexible => "flexible",
+            Kind::Aeroelastic => "aeroelastic",
+        }
     }
 }
 
@@ -119,12 +128,14 @@ pub const OUTPUTS: [&str; 6] = ["v", "r", "psi", "w", "q", "theta"];
 
 /// The NOLILA3D model of a kind at flight time T.
 pub fn nolila3d_for(vehicle: &Vehicle, t_s: f64, kind: Kind) -> Result<Nolila3d<'_>, ModelError> {
-    let modes = if kind.has_bending() { bending_modes(vehicle, t_s)? } else { Vec::new() };
-    let model = Nolila3d::frozen(vehicle, t_s, modes, RollMode::Fixed)?;
-    if kind == Kind::Aeroelastic {
-        model.with_aeroelastic_coupling()
-    } else {
-        Ok(model)
+    match kind {
+        Kind::Rigid => Nolila3d::frozen(vehicle, t_s, Vec::new(), RollMode::Fixed),
+        Kind::Flexible => Nolila3d::frozen(vehicle, t_s, bending_modes(vehicle, t_s)?, RollMode::Fixed),
+        Kind::Aeroelastic => {
+            // the beam solved once for the modes and their shapes
+            let shapes = bending_mode_shapes(vehicle, t_s)?;
+            Nolila3d::frozen(vehicle, t_s, modal_data_of(vehicle, &shapes), RollMode::Fixed)?.with_mode_shapes(&shapes)
+        }
     }
 }
 

@@ -176,9 +176,16 @@ impl<'v> Nolila3d<'v> {
     /// this model carries (the same frequency and pivot shape, to 1e-9). The load quadrature then
     /// runs four Gauss points between every load-distribution station and beam-mesh node, exact
     /// for the linear load slope times the modes' cubic shapes and quadratic slopes.
-    pub fn with_aeroelastic_coupling(mut self) -> Result<Self, ModelError> {
+    pub fn with_aeroelastic_coupling(self) -> Result<Self, ModelError> {
+        let shapes = crate::flex::bending_mode_shapes(self.vehicle, self.t_s)?;
+        self.with_mode_shapes(&shapes)
+    }
+
+    /// [`Self::with_aeroelastic_coupling`] with the beam's modes at this time already solved
+    /// (`flex::bending_mode_shapes`), so that a caller who built `modes` from them does not solve
+    /// the beam twice.
+    pub(crate) fn with_mode_shapes(mut self, shapes: &[crate::beam::BendingMode]) -> Result<Self, ModelError> {
         let t_s = self.t_s;
-        let shapes = crate::flex::bending_mode_shapes(self.vehicle, t_s)?;
         if shapes.len() < self.modes.len() {
             return Err(ModelError::Aeroelastic {
                 t_s,
@@ -186,7 +193,7 @@ impl<'v> Nolila3d<'v> {
             });
         }
         let pivot = self.vehicle.geometry.pivot_station_m;
-        for (i, (m, s)) in self.modes.iter().zip(&shapes).enumerate() {
+        for (i, (m, s)) in self.modes.iter().zip(shapes).enumerate() {
             let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
             if !close(m.omega_rad_s, s.omega_rad_s) || !close(m.phi_pivot, s.phi(pivot)) {
                 return Err(ModelError::Aeroelastic {

@@ -95,11 +95,9 @@ fn lila3d_aeroelastic_is_the_flexible_model_with_the_coupling() {
 /// aeroelastic model: refused, naming the section it needs, with a hint, and nothing on stdout.
 #[test]
 fn lila3d_aeroelastic_refuses_a_modal_table_vehicle() {
-    let embedded =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/data/vega_like.toml")).unwrap();
     let mut text = String::new();
     let mut in_beam = false;
-    for line in embedded.lines() {
+    for line in models::vehicle::EMBEDDED_VEHICLE.lines() {
         if line.starts_with('[') {
             in_beam = line.starts_with("[flexibility.beam") || line.starts_with("[[flexibility.beam");
         }

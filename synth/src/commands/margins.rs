@@ -59,11 +59,10 @@ pub fn margins_of(
     for lila in &grid.models {
         let plant = analysed_plant(gains, lila);
         let k = gain_matrix(gains, lila.p0_deg_s, lila.t_s);
-        let modes: Vec<f64> = match grid.kind {
-            Kind::Flexible | Kind::Aeroelastic => {
-                models::flex::bending_modes(vehicle, lila.t_s)?.iter().map(|m| m.omega_rad_s).collect()
-            }
-            Kind::Rigid => Vec::new(),
+        let modes: Vec<f64> = if grid.kind.has_bending() {
+            models::flex::bending_modes(vehicle, lila.t_s)?.iter().map(|m| m.omega_rad_s).collect()
+        } else {
+            Vec::new()
         };
         let mut loops = Vec::new();
         for i in 0..plant.inputs.len() {

@@ -55,12 +55,8 @@ pub fn build_grid(
     p0_deg_s: &[f64],
     kind: models::Kind,
 ) -> Result<models::ModelGrid, ModelError> {
-    let label = match kind {
-        models::Kind::Rigid => "rigid models",
-        models::Kind::Flexible => "flexible models",
-        models::Kind::Aeroelastic => "aeroelastic models",
-    };
-    let progress = std::sync::Mutex::new(synth::progress::Progress::new(label, t_s.len()));
+    let label = format!("{} models", kind.name());
+    let progress = std::sync::Mutex::new(synth::progress::Progress::new(&label, t_s.len()));
     models::ModelGrid::build_with_progress(vehicle, tr, t_s, p0_deg_s, kind, &|| {
         progress.lock().unwrap_or_else(std::sync::PoisonError::into_inner).tick()
     })

@@ -47,12 +47,7 @@ pub fn run(cli: &Cli, args: &PolesArgs) -> Result<()> {
         [a, .., b] if args.t_s.len() > 4 => format!("{a} to {b} s ({} times)", args.t_s.len()),
         t => t.iter().map(|t| format!("{t}")).collect::<Vec<_>>().join(", ") + " s",
     };
-    let kind_name = match kind {
-        Kind::Rigid => "rigid",
-        Kind::Flexible => "flexible",
-        Kind::Aeroelastic => "aeroelastic",
-    };
-    let title = format!("LILA3D {kind_name} poles, T = {times}");
+    let title = format!("LILA3D {} poles, T = {times}", kind.name());
     let mut stage = Staging::new(&args.out)?;
     stage.write_json("poles.json", &json)?;
     // the whole map, then a zoom on the rigid poles, where the roll rate acts
