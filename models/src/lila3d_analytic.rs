@@ -311,11 +311,19 @@ mod tests {
 
     /// The aeroelastic coupling's entries (`Nolila3d::with_aeroelastic_coupling`), which the test
     /// above checks against the hand-written partials, are not negligible, else that comparison
-    /// would check nothing; and the analytic builder refuses a kind that is not its model's.
+    /// would check nothing, and four of them equal their closed forms: with the trim's q̄S and U
+    /// and the integrals I[f] = ∫ dCN/dα(η) f(η) dη of the load slope against the first mode,
+    /// taken by a 20,000-point midpoint sum that knows nothing of the model's quadrature,
+    /// A[ξ̇1, w] = q̄S I[φ1] / (U M_G1) and A[w, ξ̇1] = q̄S I[φ1] / (U m) (∂α/∂w = 1/U,
+    /// ∂α/∂ξ̇1 = −φ1/U), and beyond the paper's model's entries (the thrust's) A[ξ̇1, ξ1] gains
+    /// −q̄S I[φ1 φ1'] / M_G1 and A[q, ξ1] gains −q̄S I[(η_CG − η) φ1'] / Iyy (∂α/∂ξ1 = −φ1'), to
+    /// 1e-4. Measured: 6.1e-8 at worst (15, 55 and 95 s, P0 0 and 20 deg/s). The analytic builder refuses a kind that is not its
+    /// model's.
     #[test]
     fn aeroelastic_entries_are_not_negligible() {
         let v = Vehicle::embedded().unwrap();
         let tr = Trajectory::integrate(&v).unwrap();
+        let mut worst_closed = 0.0f64;
         for &t in &[15.0, 55.0, 95.0] {
             let model = nolila3d_for(&v, t, Kind::Aeroelastic).unwrap();
             for &p0 in &[0.0, 20.0] {
@@ -329,16 +337,47 @@ mod tests {
                 let at = |m: &Mat<f64>, r: &str, c: &str| {
                     m[(ss.states.iter().position(|x| x == r).unwrap(), ss.states.iter().position(|x| x == c).unwrap())]
                 };
+                // the closed forms at the trim
+                let x = &num.trim.x;
+                let atm = us76((Vector3::new(x[ix::X], x[ix::Y], x[ix::Z]).norm() - R_EARTH_M).max(0.0)).unwrap();
+                let vrel2 = x[ix::U] * x[ix::U] + x[ix::V] * x[ix::V] + x[ix::W] * x[ix::W];
+                let aero = v.aero(vrel2.sqrt() / atm.speed_of_sound_m_s);
+                let qs = 0.5 * atm.density_kg_m3 * vrel2 * v.geometry.reference_area_m2;
+                let mode = &crate::flex::bending_mode_shapes(&v, t).unwrap()[0];
+                let st = v.distribution_stations();
+                let (a, b, n) = (st[0], st[st.len() - 1], 20_000);
+                let h = (b - a) / n as f64;
+                let integral = |f: &dyn Fn(f64) -> f64| -> f64 {
+                    (0..n)
+                        .map(|k| a + (k as f64 + 0.5) * h)
+                        .map(|eta| v.normal_force_slope_per_m(&aero, eta) * f(eta) * h)
+                        .sum()
+                };
+                let i_phi = integral(&|eta| mode.phi(eta));
+                let i_phi_dphi = integral(&|eta| mode.phi(eta) * mode.dphi_deta(eta));
+                let cg = model.mass.cg_station_m;
+                let i_arm_dphi = integral(&|eta| (cg - eta) * mode.dphi_deta(eta));
+                let (u, mg) = (x[ix::U], model.modes[0].generalized_mass_kg);
+                let closed = [
+                    ("xi1_dot", "w", qs * i_phi / (u * mg)),
+                    ("w", "xi1_dot", qs * i_phi / (u * model.mass.mass_kg)),
+                    ("xi1_dot", "xi1", -qs * i_phi_dphi / mg),
+                    ("q", "xi1", -qs * i_arm_dphi / model.mass.iyy_kg_m2),
+                ];
                 // (the aerodynamic stiffness on the first mode: 0.6 % of ω² at 15 s, 3.3 % at 55 s,
                 // 0.13 % at 95 s)
-                for (r, c, least) in
-                    [("q", "xi1", 0.05), ("xi1_dot", "w", 1.0), ("xi1_dot", "xi1", 1e-3), ("w", "xi1_dot", 1.0)]
-                {
-                    println!("{label}: A[{r}, {c}] {:e} (paper's model {:e})", at(&ss.a, r, c), at(&plain.ss.a, r, c));
+                for (r, c, want) in closed {
                     let (coupled, paper) = (at(&ss.a, r, c), at(&plain.ss.a, r, c));
-                    assert!((coupled - paper).abs() >= least * coupled.abs() && coupled.abs() > 1e-6, "{r}, {c}");
+                    let e = ((coupled - paper) - want).abs() / want.abs();
+                    println!(
+                        "{label}: A[{r}, {c}] {coupled:e}, the paper's model {paper:e}, the coupling {:e} against its closed form {want:e} (rel {e:e})",
+                        coupled - paper
+                    );
+                    assert!(want.abs() > 1e-6 && e < 1e-4, "A[{r}, {c}]: rel {e:e}");
+                    worst_closed = worst_closed.max(e);
                 }
             }
         }
+        println!("the coupling's entries against their closed forms: {worst_closed:e} at worst");
     }
 }

@@ -937,4 +937,103 @@ mod tests {
             assert!((tau_got[k] - tau[k]).abs() < 1e-10 * tau_scale, "mode dof {k}: {} vs {}", tau_got[k], tau[k]);
         }
     }
+
+    /// The simulator's modal loads against NOLILA3D's with the aeroelastic coupling
+    /// (`Nolila3d::loads`): two formulations written apart (load moments of the reference body,
+    /// about the nose, in the modal table's coordinates; Gauss points along the body, about the
+    /// CG, in the paper's −Y/−Z coordinates) on the same modes, those of the modal table at a
+    /// grid time, at a deformed, rolling, pitching and yawing state with sideslip. The lateral
+    /// force, its moment about the nose and the six generalised forces agree to 1e-5 of their
+    /// size, and so does the roll rate's share of the generalised forces (the difference between
+    /// P and −P), which no other test compares across the two models. The models differ in the
+    /// second order only (the nose's speed for the CG's, |V| for V²/U): measured 4.2e-7 and
+    /// 4.1e-7. With the sign of the simulator's roll term flipped, the roll share is off by 2.0.
+    #[test]
+    fn sim_modal_loads_match_the_aeroelastic_nolila3d() {
+        use crate::flex::modal_data_of;
+        use crate::nolila3d::{iu, ix, Nolila3d, RollMode};
+        let v = Vehicle::embedded().unwrap();
+        let tr = Trajectory::integrate(&v).unwrap();
+        let t = 50.0;
+        let cfg =
+            LauncherConfig { segments: 1, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
+        let mut f = Flight::new(&v, Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap(), Environment::default());
+        f.thrust_on = false;
+        let (at, table) = {
+            let m = f.launcher.modal.as_ref().unwrap();
+            (m.at, m.table.clone())
+        };
+        assert_eq!(at.w, 0.0, "a grid time of the modal table: {at:?}");
+        let (shapes, signs) = table.modes_at(at.i).unwrap();
+        let model = Nolila3d::frozen(&v, t, modal_data_of(&v, shapes), RollMode::Fixed)
+            .unwrap()
+            .with_mode_shapes(shapes)
+            .unwrap();
+        let x_start = f.initial_state(&tr, t);
+        let (nq, node) = (f.nq(), f.launcher.modal.as_ref().unwrap().node);
+        let (qr, vr) = (f.launcher.model.q_range(node), f.launcher.model.v_range(node));
+        let (q_m, v_m) = ([0.02, -0.01, 0.005, -0.015, 0.01, 0.003], [0.03, -0.02, 0.01, 0.025, -0.015, 0.005]);
+        // the CG's x in the reference body's axes (origin at the nose, x forward)
+        let x_cg = f.launcher.chain.segments[0].start_m - model.mass.cg_station_m;
+        // [lateral force y, z; moment about the nose y, z; generalised forces pitch 1-3, yaw 1-3]
+        let mut both = |roll: f64| -> ([f64; 10], [f64; 10]) {
+            let mut x = x_start.clone();
+            x[qr.clone()].copy_from_slice(&q_m);
+            x[nq + vr.start..nq + vr.end].copy_from_slice(&v_m);
+            x[nq] = roll;
+            x[nq + 1] -= 0.004;
+            x[nq + 2] += 0.003;
+            x[nq + 4] += 0.6;
+            x[nq + 5] -= 0.4;
+            f.outputs(t, &x).unwrap();
+            let (fe, tau) = (f.f_ext[0], &f.tau[vr.clone()]);
+            let sim = [fe[4], fe[5], fe[1], fe[2], tau[0], tau[1], tau[2], tau[3], tau[4], tau[5]];
+            // the same state in NOLILA3D's variables: the CG's velocity, the Earth-centred
+            // altitude, ξ = −q_pitch and κ = −q_yaw on the same shapes (up to the table's signs)
+            let (_, p0) = f.ws.body_pose(0);
+            let vel = f.ws.body_velocity(0);
+            let w = Vector3::new(vel[0], vel[1], vel[2]);
+            let v_cg = Vector3::new(vel[3], vel[4], vel[5]) + w.cross(&Vector3::new(x_cg, 0.0, 0.0));
+            let mut xn = vec![0.0; model.n_states()];
+            for k in 0..3 {
+                xn[ix::U + k] = v_cg[k];
+                xn[ix::P + k] = w[k];
+                xn[ix::xi(3, k)] = -signs[k] * q_m[k];
+                xn[ix::xi(3, k) + 1] = -signs[k] * v_m[k];
+                xn[ix::kappa(k)] = -signs[k] * q_m[3 + k];
+                xn[ix::kappa(k) + 1] = -signs[k] * v_m[3 + k];
+            }
+            xn[ix::X] = (p0 + Vector3::new(R_EARTH_M, 0.0, 0.0)).norm();
+            let l = model.loads(&xn, &[0.0; iu::COUNT]).unwrap();
+            let force = l.force_b_n - l.thrust_b_n;
+            // the thrust's moment about the CG (NOLILA3D's r_t × T), then the aerodynamic moment
+            // carried from the CG to the nose
+            let modal = |first: usize| -> f64 { (0..3).map(|k| model.modes[k].phi_pivot * xn[first + 2 * k]).sum() };
+            let r_t = Vector3::new(
+                model.mass.cg_station_m - v.geometry.pivot_station_m,
+                -modal(ix::kappa(0)),
+                -modal(ix::xi(3, 0)),
+            );
+            let moment_cg = l.moment_b_n_m - r_t.cross(&l.thrust_b_n);
+            let moment = moment_cg + Vector3::new(x_cg, 0.0, 0.0).cross(&force);
+            let q = |k: usize, c: usize| -signs[k] * l.modal_aero_n[k][c];
+            let nolila = [force.y, force.z, moment.y, moment.z, q(0, 1), q(1, 1), q(2, 1), q(0, 0), q(1, 0), q(2, 0)];
+            (sim, nolila)
+        };
+        let rel =
+            |a: &[f64], b: &[f64], scale: f64| a.iter().zip(b).map(|(x, y)| (x - y).abs() / scale).fold(0.0, f64::max);
+        let ((sim_p, nol_p), (sim_m, nol_m)) = (both(0.3), both(-0.3));
+        let scale_of = |x: &[f64]| x.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let (f_scale, tau_scale) = (scale_of(&nol_p[..4]), scale_of(&nol_p[4..]));
+        let full = rel(&sim_p[..4], &nol_p[..4], f_scale).max(rel(&sim_p[4..], &nol_p[4..], tau_scale));
+        let roll_sim: Vec<f64> = (4..10).map(|k| sim_p[k] - sim_m[k]).collect();
+        let roll_nol: Vec<f64> = (4..10).map(|k| nol_p[k] - nol_m[k]).collect();
+        let roll_scale = scale_of(&roll_nol);
+        let roll = rel(&roll_sim, &roll_nol, roll_scale);
+        println!("sim against NOLILA3D (aeroelastic): loads {full:e}, the roll rate's share {roll:e} (of {roll_scale:e} N, the generalised forces {tau_scale:e} N)");
+        println!("  sim     {sim_p:?}\n  nolila3d {nol_p:?}");
+        assert!(f_scale > 1e3 && tau_scale > 10.0 && roll_scale > 1e-3 * tau_scale, "the state must load");
+        assert!(full < 1e-5, "{full:e}");
+        assert!(roll < 1e-5, "{roll:e}");
+    }
 }

@@ -204,6 +204,12 @@ impl ModalTable {
         nodes
     }
 
+    /// The beam's modes at grid time `i` as solved (less the nozzle's point mass), and the signs
+    /// of continuity that [`Self::station`] applies to them; `None` past the grid.
+    pub fn modes_at(&self, i: usize) -> Option<(&[BendingMode], [f64; MAX_MODES_PER_PLANE])> {
+        Some((self.modes.get(i)?, *self.signs.get(i)?))
+    }
+
     /// The shapes at station `eta_m` on every grid time.
     pub fn station(&self, eta_m: f64) -> StationShapes {
         let mut s = StationShapes::default();

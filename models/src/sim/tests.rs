@@ -743,8 +743,9 @@ fn sim_one_body_launcher_refuses_an_impossible_pitch_inertia() {
 /// 0.1 at 3 s. The shortfall
 /// is not explained: the flight condition that the ratio does not cancel, or what the linear
 /// model leaves out (second-order terms, the chain's discretisation against the beam's modes).
-/// At P0 = 0 only: the roll rate's share of the sections' velocity is checked against the
-/// analytic partials (NOLILA3D) and the station sum (the simulator's modal loads), not here.
+/// At P0 = 0 only: the roll rate's share of the sections' velocity is compared across the two
+/// models by `sim_modal_loads_match_the_aeroelastic_nolila3d` (the loads themselves, on the same
+/// shapes, at a rolling state), not here.
 #[test]
 fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
     use super::launcher::Structure;
