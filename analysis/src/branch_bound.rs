@@ -28,7 +28,10 @@
 //! corners are checked before the certificate is tried) also gives a crossing on the ray from
 //! the origin, which lowers U when it is nearer. When the nearest box left open is
 //! at distance L, every δ with ‖δ‖∞ < L lies in a certified box: L ≤ k_max ≤ U, whenever the
-//! search stops. It stops when U / L reaches the target ratio or the box budget is spent.
+//! search stops. With a cube [−k0, k0]^q known stable, a box left open that is not inside it
+//! holds no point with ‖δ‖∞ < k0 that the cube does not already cover, so L is then the larger
+//! of that distance and k0. It stops when U / L reaches the target ratio or the box budget is
+//! spent.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -128,10 +131,12 @@ pub struct BranchBound {
     pub worst_omega_rad_s: Option<f64>,
     pub boxes_examined: usize,
     pub boxes_certified: usize,
-    /// Boxes still open when the search stopped (all at distance ≥ `k_max_lower`).
+    /// Boxes still open when the search stopped (each at distance ≥ `k_max_lower`, or straddling
+    /// the cube of `known_stable`).
     pub boxes_open: usize,
     /// The nearest of them, (centre, half-widths), one value per block: where the search
-    /// stalled (its distance is `k_max_lower`); None when none is left.
+    /// stalled (`k_max_lower` is its distance, or `known_stable` where that is larger); None
+    /// when none is left.
     pub nearest_open: Option<(Vec<f64>, Vec<f64>)>,
     pub status: BranchBoundStatus,
 }
@@ -411,7 +416,7 @@ pub fn branch_and_bound(
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(settings.max_boxes);
     let status = loop {
         let Some(b) = heap.peek() else { break BranchBoundStatus::Converged };
-        if upper <= settings.target_ratio * b.distance {
+        if upper <= settings.target_ratio * b.distance.max(settings.known_stable) {
             break BranchBoundStatus::Converged;
         }
         if examined >= settings.max_boxes {
@@ -420,7 +425,7 @@ pub fn branch_and_bound(
         let mut batch = Vec::with_capacity(threads);
         while batch.len() < threads && examined < settings.max_boxes {
             match heap.peek() {
-                Some(b) if upper > settings.target_ratio * b.distance => {
+                Some(b) if upper > settings.target_ratio * b.distance.max(settings.known_stable) => {
                     // Only the cube of radius U / target matters for convergence: the part of
                     // a box beyond it is cut off (a box straddling it could never be certified
                     // when the instability at U lies just outside it).
@@ -466,9 +471,10 @@ pub fn branch_and_bound(
             }
         }
     };
-    // The lower bound: the nearest open box (U when none is left below it), and no further
-    // than the cube the boxes were cut to.
-    let lower = heap.peek().map_or(upper, |b| b.distance.min(upper)).min(covered);
+    // The lower bound: the nearest open box (U when none is left below it), or the known cube
+    // where that box straddles it (its points nearer the origin than k0 are the cube's), and no
+    // further than the cube the boxes were cut to.
+    let lower = heap.peek().map_or(upper, |b| b.distance.max(settings.known_stable).min(upper)).min(covered);
     Ok(BranchBound {
         k_max_lower: lower,
         k_max_upper: upper,
@@ -655,6 +661,15 @@ mod tests {
                 assert!(seeded.k_max_lower >= plain.k_max_lower * (1.0 - 1e-12), "case {case}: {seeded:?}");
                 assert!(seeded.k_max_lower <= seeded.k_max_upper.min(brute + 1e-12), "case {case}: {seeded:?}");
                 assert!(seeded.boxes_examined <= plain.boxes_examined, "case {case}: {seeded:?}");
+                // a search stopped after one box still keeps the known cube: the open boxes that
+                // straddle it hold no uncertified point nearer than its half-width (it reported
+                // 0 until 2026-12-25, when the halves of the first box touched the origin)
+                let one = BranchBoundSettings { max_boxes: 1, ..with_cube.clone() };
+                let early = branch_and_bound(&sys, &blocks, 1.0 / known.mu_lower, &one).unwrap();
+                assert!(
+                    early.k_max_lower >= cube && early.k_max_lower <= early.k_max_upper.min(brute + 1e-12),
+                    "case {case}: {early:?}"
+                );
                 if seeded.k_max_lower > plain.k_max_lower || seeded.boxes_examined < plain.boxes_examined {
                     gained += 1;
                 }
