@@ -490,6 +490,39 @@ impl<'v> Flight<'v> {
         Ok(out)
     }
 
+    /// The modal body's inertial forces of the rotating reference body, on the modes, into
+    /// `self.tau`: the modes are deflections `u = (0, Σ φ_k q_yaw,k, Σ φ_k q_pitch,k)` in the
+    /// reference body's axes, which turn at ω = (P, Q, R), so the structure's mass feels the
+    /// Coriolis force −2 ω × u̇ and the centrifugal force −ω × (ω × u) as well as the modal
+    /// joint's armature `m_k q̈_k`. Projected on the modes (`∫ m φ_j φ_k = m_k δ_jk`) they are the
+    /// first-order terms of the kinetic energy `½ ∫ m |ω × u + u̇|²` (Lagrange):
+    /// `τ_pitch,k += m_k ((P² + Q²) q_pitch,k − Q R q_yaw,k − 2 P q̇_yaw,k)`,
+    /// `τ_yaw,k += m_k ((P² + R²) q_yaw,k − Q R q_pitch,k + 2 P q̇_pitch,k)`.
+    /// The roll rate's share is the one that matters: it splits each mode into whirls at ω ± P in
+    /// the body's axes, so that the bending of the spinning, axisymmetric launcher keeps its plane
+    /// in inertial space (`sim_spinning_launcher_bends_in_a_plane_fixed_in_inertial_space`).
+    /// Left out: the roll acceleration's `−Ṗ e_x × u` (it needs the accelerations being solved
+    /// for; Ṗ is the roll torque over Ixx), and the reaction of these forces on the reference
+    /// body, second order in the deformation (the deformed body's added roll inertia
+    /// `Σ m_k |q_k|²` and angular momentum `Σ m_k (q_yaw,k q̇_pitch,k − q_pitch,k q̇_yaw,k)`).
+    fn add_rotating_frame_forces(&mut self, x: &[f64]) {
+        let l = &self.launcher;
+        let Some(m) = &l.modal else { return };
+        let model = &l.model;
+        let (qr, vr) = (model.q_range(m.node), model.v_range(m.node));
+        let (nq, n) = (model.nq(), m.table.modes_per_plane);
+        let (q, qd) = (&x[qr], &x[nq + vr.start..nq + vr.end]);
+        // the reference body's ω = (P, Q, R)
+        let w = self.ws.body_velocity(0);
+        let (wx, wy, wz) = (w[0], w[1], w[2]);
+        let joint = &model.body(m.node).joint;
+        for k in 0..n {
+            let (mp, my) = (joint.armature(k), joint.armature(n + k));
+            self.tau[vr.start + k] += mp * ((wx * wx + wy * wy) * q[k] - wy * wz * q[n + k] - 2.0 * wx * qd[n + k]);
+            self.tau[vr.start + n + k] += my * ((wx * wx + wz * wz) * q[n + k] - wy * wz * q[k] + 2.0 * wx * qd[k]);
+        }
+    }
+
     /// Body `i`'s angular velocity and origin velocity (body axes) and the wind in its axes.
     fn body_motion(&self, i: usize, wind_i: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let (ri, _) = self.ws.body_pose(i);
@@ -656,6 +689,7 @@ impl OdeSystem for Flight<'_> {
         let g = if self.gravity { Self::gravity_at(&self.ws.body_pose(0).1) } else { Vector3::zeros() };
         self.launcher.model.set_gravity(g);
         self.loads(t, false, x)?;
+        self.add_rotating_frame_forces(x);
         let (dq, rest) = dx.split_at_mut(nq);
         self.launcher.model.q_dot(q, v, dq)?;
         aba_after_kinematics(&self.launcher.model, &mut self.ws, q, v, &self.tau, Some(&self.f_ext), &mut self.qdd)?;

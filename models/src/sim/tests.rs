@@ -801,3 +801,141 @@ fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
         }
     }
 }
+
+/// An axisymmetric launcher spinning about its axis, free (no gravity, loads or thrust, mass
+/// frozen at 55 s, structural and gimbal damping off), bent in its pitch plane and at rest in
+/// inertial space: a beam without rotary inertia keeps bending in that plane of inertial space,
+/// whatever the spin (the Coriolis and centrifugal forces of the rolling axes exactly undo the
+/// roll in the modal equations: the whirls at ω ± P in the body's axes are ω in inertial
+/// space). Spun at 1 rad/s for 1.5 s (1.5 rad of roll), the bending's largest component out of
+/// its initial inertial plane, against its largest in it (the modal body's first-mode
+/// deflection; the chain's mid joint's bending rotation), stays under 0.5 % on the modal
+/// launcher as flown (gimbal, its modes the beam's, which has no rotary inertia) and on the
+/// segment chain with the beam's Euler–Bernoulli sections and the nozzle locked, whose exact
+/// kinematics need no such forces. Measured: modal 1.7e-3, chain 2.8e-3; without the
+/// rotating-frame forces (`Flight::add_rotating_frame_forces`) the modal body's plane rolls with
+/// the body, 0.966.
+///
+/// The flight's chain, whose segments carry the launcher's roll inertia, does not keep its
+/// plane: the spinning sections' gyroscopic moments precess it, 14 % out of plane at 1 rad/s
+/// (7.2 % at 0.5, 3.6 % at 0.25 rad/s: in proportion to the spin; asserted above 5 % at 1 rad/s).
+/// The modal body leaves that out with the beam's rotary inertia (docs/simulator.md). (The
+/// Euler–Bernoulli chain on the nozzle's gimbal reaches 2.8 %, where the modal body on it stays
+/// at 0.17 %; not explained.)
+#[test]
+fn sim_spinning_launcher_bends_in_a_plane_fixed_in_inertial_space() {
+    use super::launcher::Structure;
+    use super::segments::RotaryInertia;
+    let gimbal = NozzleMount::Gimbal { omega_rad_s: 2.0 * std::f64::consts::PI * 15.0, damping_ratio: 0.0 };
+    let modal = spinning_out_of_plane(
+        Structure::Modal { modes_per_plane: 3 },
+        1,
+        1e-3,
+        gimbal,
+        RotaryInertia::FromRollInertia,
+        1.0,
+    );
+    let chain = spinning_out_of_plane(
+        Structure::SegmentChain,
+        10,
+        2.5e-4,
+        NozzleMount::Locked,
+        RotaryInertia::EulerBernoulli,
+        1.0,
+    );
+    let flown = spinning_out_of_plane(Structure::SegmentChain, 10, 2.5e-4, gimbal, RotaryInertia::FromRollInertia, 1.0);
+    println!(
+        "spinning launcher, bending out of its inertial plane: modal {modal:e}, Euler-Bernoulli chain {chain:e}, the flight's chain {flown:e}"
+    );
+    assert!(modal < 5e-3 && chain < 5e-3, "modal {modal:e}, chain {chain:e}");
+    assert!(flown > 0.05, "the sections' roll inertia no longer precesses the chain's bending: {flown:e}");
+}
+
+/// The largest component of the bending out of its initial inertial plane over 1.5 s of free
+/// spin at `spin_rad_s`, relative to the largest in it (the conditions of the test above).
+fn spinning_out_of_plane(
+    structure: super::launcher::Structure,
+    segments: usize,
+    h: f64,
+    nozzle: NozzleMount,
+    rotary_inertia: super::segments::RotaryInertia,
+    spin_rad_s: f64,
+) -> f64 {
+    use super::environment::Environment;
+    use super::flight::Flight;
+    use crate::multibody::{forward_kinematics, Rk4, Workspace};
+    use crate::trajectory::Trajectory;
+    let v = Vehicle::embedded().unwrap();
+    let tr = Trajectory::integrate(&v).unwrap();
+    let t0 = 55.0;
+    let cfg = LauncherConfig {
+        segments,
+        structure,
+        bending_damping_scale: 0.0,
+        nozzle,
+        rotary_inertia,
+        ..LauncherConfig::default()
+    };
+    let l = Launcher::build(&v, t0, cfg, Vector3::zeros()).unwrap();
+    let modal_node = l.modal.as_ref().map(|m| m.node);
+    let mut f = Flight::new(&v, l, Environment::default());
+    f.frozen_time_s = Some(t0);
+    f.gravity = false;
+    f.aero_on = false;
+    f.thrust_on = false;
+    let mut x = f.initial_state(&tr, t0);
+    let (nq, nv) = (f.nq(), f.launcher.model.nv());
+    let model = f.launcher.model.clone();
+    x[nq..nq + 6].copy_from_slice(&[spin_rad_s, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    x[nq + 6..nq + nv].iter_mut().for_each(|r| *r = 0.0);
+    // Bent in the pitch plane and at rest in inertial space: the first pitch mode, or the chain's
+    // joints turned about Y in a half sine, with the body-axes rates −ω × u that hold the bent
+    // sections still as the body rolls under them (left out, the roll's P × u sets the
+    // bending whirling from the start, out of its plane by P/ω₁ = 4 %). `bending` reads the
+    // bending as a vector in the body's axes: the first mode's deflection (0, q_yaw, q_pitch),
+    // or the mid joint's rotation (0, θy, θz).
+    let (i_y, i_z) = match modal_node {
+        Some(node) => {
+            let (qr, vr) = (model.q_range(node), model.v_range(node));
+            x[qr.start] = 0.01;
+            x[nq + vr.start + 3] = spin_rad_s * 0.01;
+            (qr.start + 3, qr.start)
+        }
+        None => {
+            for i in 1..segments {
+                let (qr, vr) = (model.q_range(i), model.v_range(i));
+                x[qr.start] = 1e-3 * (std::f64::consts::PI * i as f64 / segments as f64).sin();
+                x[qr.start + 1] = 0.0;
+                x[nq + vr.start + 1] = -spin_rad_s * x[qr.start];
+            }
+            let qr = model.q_range(segments / 2);
+            (qr.start, qr.start + 1)
+        }
+    };
+    let bending = |x: &[f64]| Vector3::new(0.0, x[i_y], x[i_z]);
+    let a = nq + nv;
+    f.command_rad = [x[a], x[a + 2]];
+    x[a + 1] = 0.0;
+    x[a + 3] = 0.0;
+    let mut ws = Workspace::new(&model);
+    forward_kinematics(&model, &mut ws, &x[..nq], &x[nq..nq + nv]).unwrap();
+    let axis = ws.body_pose(0).0 * Vector3::x();
+    let mut inertial = |x: &[f64]| {
+        forward_kinematics(&model, &mut ws, &x[..nq], &x[nq..nq + nv]).unwrap();
+        ws.body_pose(0).0 * bending(x)
+    };
+    let b0 = inertial(&x);
+    let (along, across) = (b0.normalize(), axis.cross(&b0).normalize());
+    let mut rk = Rk4::new(x.len());
+    let (mut in_plane, mut out_of_plane) = (0.0f64, 0.0f64);
+    let steps = (1.5 / h).round() as usize;
+    for k in 0..steps {
+        f.step(&mut rk, t0 + k as f64 * h, &mut x, h).unwrap();
+        let b = inertial(&x);
+        in_plane = in_plane.max(b.dot(&along).abs());
+        out_of_plane = out_of_plane.max(b.dot(&across).abs());
+    }
+
+    assert!((x[nq] - spin_rad_s).abs() < 1e-3 * spin_rad_s, "the spin holds: {}", x[nq]);
+    out_of_plane / in_plane
+}
