@@ -455,10 +455,26 @@ fn sim_free_flexible_launcher_conserves_energy_and_momentum() {
     assert!(e <= 1e-6 && l <= 1e-6 && p <= 1e-6, "drift: energy {e:e}, L {l:e}, p {p:e}");
 }
 
+/// The nozzle's gimbal at its 15 Hz, undamped: the free launchers' conservative mount.
+const UNDAMPED_GIMBAL: NozzleMount =
+    NozzleMount::Gimbal { omega_rad_s: 2.0 * std::f64::consts::PI * 15.0, damping_ratio: 0.0 };
+
+/// A free launcher of `cfg` at flight time `t0`: structural damping off, mass frozen, no gravity,
+/// loads or thrust.
+fn free_launcher(v: &Vehicle, t0: f64, cfg: LauncherConfig) -> super::flight::Flight<'_> {
+    let cfg = LauncherConfig { bending_damping_scale: 0.0, ..cfg };
+    let l = Launcher::build(v, t0, cfg, Vector3::zeros()).unwrap();
+    let mut f = super::flight::Flight::new(v, l, super::environment::Environment::default());
+    f.frozen_time_s = Some(t0);
+    f.gravity = false;
+    f.aero_on = false;
+    f.thrust_on = false;
+    f
+}
+
 /// The worst relative drifts of energy, angular and linear momentum over 100 s of free flight
 /// (the conditions of the test above) at step `h`.
 fn free_flight_drift(structure: super::launcher::Structure, segments: usize, h: f64) -> (f64, f64, f64) {
-    use super::environment::Environment;
     use super::flight::Flight;
     use crate::multibody::energy::{kinetic_energy, potential_energy, spatial_momentum};
     use crate::multibody::{Rk4, Workspace};
@@ -466,19 +482,8 @@ fn free_flight_drift(structure: super::launcher::Structure, segments: usize, h: 
     let v = Vehicle::embedded().unwrap();
     let tr = Trajectory::integrate(&v).unwrap();
     let t0 = 55.0;
-    let cfg = LauncherConfig {
-        segments,
-        structure,
-        bending_damping_scale: 0.0,
-        nozzle: NozzleMount::Gimbal { omega_rad_s: 2.0 * std::f64::consts::PI * 15.0, damping_ratio: 0.0 },
-        ..LauncherConfig::default()
-    };
-    let l = Launcher::build(&v, t0, cfg, Vector3::zeros()).unwrap();
-    let mut f = Flight::new(&v, l, Environment::default());
-    f.frozen_time_s = Some(t0);
-    f.gravity = false;
-    f.aero_on = false;
-    f.thrust_on = false;
+    let cfg = LauncherConfig { segments, structure, nozzle: UNDAMPED_GIMBAL, ..LauncherConfig::default() };
+    let mut f = free_launcher(&v, t0, cfg);
     let mut x = f.initial_state(&tr, t0);
     let (nq, nv) = (f.nq(), f.launcher.model.nv());
     // The free joint's velocity [ω; v] first: tumbling, no translation.
@@ -826,7 +831,7 @@ fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
 fn sim_spinning_launcher_bends_in_a_plane_fixed_in_inertial_space() {
     use super::launcher::Structure;
     use super::segments::RotaryInertia;
-    let gimbal = NozzleMount::Gimbal { omega_rad_s: 2.0 * std::f64::consts::PI * 15.0, damping_ratio: 0.0 };
+    let gimbal = UNDAMPED_GIMBAL;
     let modal = spinning_out_of_plane(
         Structure::Modal { modes_per_plane: 3 },
         1,
@@ -861,28 +866,14 @@ fn spinning_out_of_plane(
     rotary_inertia: super::segments::RotaryInertia,
     spin_rad_s: f64,
 ) -> f64 {
-    use super::environment::Environment;
-    use super::flight::Flight;
     use crate::multibody::{forward_kinematics, Rk4, Workspace};
     use crate::trajectory::Trajectory;
     let v = Vehicle::embedded().unwrap();
     let tr = Trajectory::integrate(&v).unwrap();
     let t0 = 55.0;
-    let cfg = LauncherConfig {
-        segments,
-        structure,
-        bending_damping_scale: 0.0,
-        nozzle,
-        rotary_inertia,
-        ..LauncherConfig::default()
-    };
-    let l = Launcher::build(&v, t0, cfg, Vector3::zeros()).unwrap();
-    let modal_node = l.modal.as_ref().map(|m| m.node);
-    let mut f = Flight::new(&v, l, Environment::default());
-    f.frozen_time_s = Some(t0);
-    f.gravity = false;
-    f.aero_on = false;
-    f.thrust_on = false;
+    let cfg = LauncherConfig { segments, structure, nozzle, rotary_inertia, ..LauncherConfig::default() };
+    let mut f = free_launcher(&v, t0, cfg);
+    let modal_node = f.launcher.modal.as_ref().map(|m| m.node);
     let mut x = f.initial_state(&tr, t0);
     let (nq, nv) = (f.nq(), f.launcher.model.nv());
     let model = f.launcher.model.clone();
