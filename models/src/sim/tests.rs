@@ -746,8 +746,12 @@ fn sim_one_body_launcher_refuses_an_impossible_pitch_inertia() {
 /// Held: the increment between 75 and 100 % of the linear model's, at both times, for both
 /// outputs of both planes, on both structures; the paper's model misses the ratio by more than
 /// 0.1 at 3 s. The shortfall
-/// is not explained: the flight condition that the ratio does not cancel, or what the linear
-/// model leaves out (second-order terms, the chain's discretisation against the beam's modes).
+/// is explained in part: the open-loop divergence (21 deg of attitude at 3 s) is not small, and
+/// with a step of 0.01 deg (a probe, 2026-12-25, modal body, pitch) the share at 3 s rises from
+/// 0.879 to 0.898 in θ and from 0.852 to 0.897 in q, so the amplitude is a third of q's
+/// shortfall. The rest, about 10 % at both amplitudes, is not: the flight condition that the
+/// ratio does not cancel, or what the linear model leaves out (the nozzle on its own gimbal and
+/// the modes of the beam without it, the chain's discretisation against the beam's modes).
 /// At P0 = 0 only: the roll rate's share of the sections' velocity is compared across the two
 /// models by `sim_modal_loads_match_the_aeroelastic_nolila3d` (the loads themselves, on the same
 /// shapes, at a rolling state), not here.
