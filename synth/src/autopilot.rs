@@ -90,6 +90,11 @@ pub enum AutopilotError {
          {min_cos_theta:.3e} (Eq. 4-30: det A ∝ 1/cos θ, ψ undefined at θ = 90 deg + k·180 deg)"
     )]
     Singular { theta_deg: f64, cos_theta: f64, min_cos_theta: f64 },
+    #[error(
+        "yaw error undefined: |cos θ| = {cos_theta:.3e} at θ = {theta_deg:.3} deg (Δψ = ε_z / cos θ; ψ is \
+         undefined at θ = 90 deg + k·180 deg)"
+    )]
+    EulerSingular { theta_deg: f64, cos_theta: f64 },
     #[error("measurement `{name}` = {value} is not a finite number")]
     BadMeasurement { name: String, value: f64 },
     #[error("plant parameter {name} = {value} must be finite and positive")]
