@@ -1317,8 +1317,9 @@ fn validate_diverging_run_is_reported_failed() {
 
 /// The drift-reduction loop (`--drift-gain`, shared by both autopilots): turned against the drift
 /// (k < 0) it lowers the trajectory error of the wind run, at the price of a larger angular error
-/// (measured over 1 to 60 s, rigid, RMC, 2026-12-25: 381.6 → 289.6 m and 0.52 → 1.02 deg with
-/// k = −5e-4; 417.5 → 313.5 m and 0.70 → 1.33 deg before the exact load quadrature); the
+/// (measured over 1 to 60 s, rigid, RMC, 2026-12-25: 381.6 → 289.6 m and 0.47 → 0.88 deg with
+/// k = −5e-4, the ψ column fed as designed; 0.52 → 1.02 deg before it, 417.5 → 313.5 m and
+/// 0.70 → 1.33 deg before the exact load quadrature); the
 /// gain is recorded in metrics.json; a gain out of range exits 2 and writes nothing.
 #[test]
 fn validate_drift_loop_trades_angular_error_for_trajectory_error() {
