@@ -232,6 +232,14 @@ fn mu_cheap_bound(m: &Mat<Complex64>) -> f64 {
     }
 }
 
+/// An error naming the first frequency whose value is not finite.
+fn finite_at(values: &[f64], omega_rad_s: &[f64], what: &str) -> Result<(), MarginError> {
+    match values.iter().zip(omega_rad_s).find(|(v, _)| !v.is_finite()) {
+        Some((_, &w)) => Err(MarginError::NotFinite { what: what.into(), omega_rad_s: w }),
+        None => Ok(()),
+    }
+}
+
 /// S(jω) − I/2 = (I + L(jω))⁻¹ − I/2.
 fn s_minus_half_matrix(l: &Mat<Complex64>) -> Mat<Complex64> {
     let n = l.nrows();
@@ -286,6 +294,9 @@ pub fn disk_margin_multiloop(l: &StateSpace, omega_rad_s: &[f64]) -> Result<f64,
     // Branch and bound over the frequencies: the exact D-scaled bound only where the cheap
     // Osborne bound could beat the best so far.
     let cheap: Vec<f64> = ms.iter().map(mu_cheap_bound).collect();
+    // A NaN bound would lose every comparison below and drop its frequency silently, leaving α
+    // too large: refuse it instead.
+    finite_at(&cheap, &w, "the multi-loop µ bound of S − I/2")?;
     let mut order: Vec<usize> = (0..w.len()).collect();
     order.sort_by(|&i, &j| cheap[j].total_cmp(&cheap[i]));
     // ω → ∞: L → D.
@@ -297,6 +308,7 @@ pub fn disk_margin_multiloop(l: &StateSpace, omega_rad_s: &[f64]) -> Result<f64,
             break;
         }
         let mu = mu_upper_bound_diagonal(&ms[i]);
+        finite_at(&[mu], &w[i..=i], "the multi-loop µ bound of S − I/2")?;
         if mu > best {
             best = mu;
             best_idx = Some(i);
@@ -358,6 +370,15 @@ mod tests {
 
     /// The σ = 0 ranges for α = 2/3 (the loop below): (1 − 1/3)/(1 + 1/3) = 1/2, its inverse 2,
     /// and 2·atan(1/3) = 36.87°; α = 2: (0, ∞) and 90°.
+    /// A non-finite µ bound is an error naming its frequency, never a frequency dropped.
+    #[test]
+    fn a_non_finite_bound_names_its_frequency() {
+        assert!(finite_at(&[1.0, 2.0], &[0.1, 1.0], "x").is_ok());
+        let e = finite_at(&[1.0, f64::NAN, 3.0], &[0.1, 2.5, 7.0], "the bound").unwrap_err();
+        assert!(matches!(e, MarginError::NotFinite { omega_rad_s, .. } if omega_rad_s == 2.5), "{e}");
+        assert!(e.to_string().contains("the bound is not finite at ω = 2.5 rad/s"), "{e}");
+    }
+
     #[test]
     fn disk_ranges() {
         let (lo, hi) = disk_gain_range(2.0 / 3.0);

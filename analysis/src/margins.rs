@@ -39,6 +39,8 @@ pub enum MarginError {
     PoleOnAxis { omega_rad_s: f64, pole: Complex64 },
     #[error("eigenvalue computation did not converge for {what}")]
     Eigen { what: String },
+    #[error("{what} is not finite at ω = {omega_rad_s} rad/s (an ill-conditioned I + L(jω) or a failed SVD)")]
+    NotFinite { what: String, omega_rad_s: f64 },
 }
 
 impl From<FreqError> for MarginError {

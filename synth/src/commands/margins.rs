@@ -156,8 +156,10 @@ pub fn bode_panels(l: &analysis::StateSpace, omega: &[f64], lm: &LoopJson, title
     let (mmin, mmax) = b.magnitude_db.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &x| (a.0.min(x), a.1.max(x)));
     let (pmin, pmax) = b.phase_deg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &x| (a.0.min(x), a.1.max(x)));
     let marks = |lo: f64, hi: f64| -> Vec<LineSeries> {
+        // a crossing at ω = 0 (L(0) < 0) is in the table, not on the logarithmic axis
         lm.crossings
             .iter()
+            .filter(|c| c.omega_rad_s > 0.0)
             .enumerate()
             .map(|(i, c)| LineSeries {
                 label: if i == 0 { "crossings".into() } else { String::new() },
