@@ -104,6 +104,20 @@ pub struct BendingMargin {
     pub phase_margin_deg: Option<f64>,
 }
 
+impl BendingMargin {
+    /// How the mode is stabilised: `"gain"` (the peak below 0 dB), `"phase"` (a crossover inside
+    /// the band, its margin `phase_margin_deg`), or neither within the band: |L| above 0 dB across
+    /// it, where no in-band margin exists and the loop's stability is the Nyquist criterion's
+    /// (`LoopMargins::nominally_stable`).
+    pub fn stabilisation(&self) -> &'static str {
+        match (self.gain_stabilised, self.phase_margin_deg) {
+            (true, _) => "gain",
+            (false, Some(_)) => "phase",
+            (false, None) => "above 0 dB across ±20 %",
+        }
+    }
+}
+
 pub(crate) fn check_siso(l: &StateSpace) -> Result<(), MarginError> {
     if l.d.nrows() != 1 || l.d.ncols() != 1 {
         return Err(MarginError::Dimension(format!(
@@ -865,7 +879,12 @@ mod tests {
                 // g = 0.01 keeps |L| > 1 over the whole band: no crossover there, no PM.
                 match pms.iter().copied().min_by(|a, b| a.abs().total_cmp(&b.abs())) {
                     Some(pm) => assert!((b.phase_margin_deg.unwrap() - pm).abs() < 1e-6, "{b:?} vs {pms:?}"),
-                    None => assert!(b.phase_margin_deg.is_none() && mag(16.0) > 0.0, "{b:?}"),
+                    None => assert!(
+                        b.phase_margin_deg.is_none()
+                            && mag(16.0) > 0.0
+                            && b.stabilisation() == "above 0 dB across ±20 %",
+                        "{b:?}"
+                    ),
                 }
             }
         }

@@ -137,7 +137,7 @@ pub fn to_markdown(m: &MarginsJson) -> String {
                     l.input,
                     b.mode_omega_rad_s,
                     b.peak_db,
-                    if b.gain_stabilised { "gain" } else { "phase" },
+                    b.stabilisation(),
                     f(b.attenuation_db, 1),
                     f(b.phase_margin_deg, 1)
                 );

@@ -429,7 +429,7 @@ impl ReportData {
                                 Cell::text(&l.input),
                                 Cell::number(Some(bm.mode_omega_rad_s), 1),
                                 Cell::number(Some(bm.peak_db), 1),
-                                Cell::text(if bm.gain_stabilised { "gain" } else { "phase" }),
+                                Cell::text(bm.stabilisation()),
                                 Cell::number(bm.attenuation_db, 1),
                                 Cell::number(bm.phase_margin_deg, 1),
                             ]
@@ -438,16 +438,16 @@ impl ReportData {
                     .collect();
                 if rows.is_empty() {
                     vec![Block::Notice(
-                        "The flexible models returned no bending-mode margin (no loop of the grid is nominally \
-                         stable, or the vehicle has no bending mode)."
-                            .into(),
+                        "The flexible models returned no bending-mode margin (the vehicle has no bending mode).".into(),
                     )]
                 } else {
                     vec![
                         Block::Paragraph(
                             "For each bending mode, in each loop: the peak of |L| over ±20 % of the mode's frequency; \
                              a mode whose peak is below 0 dB is gain-stabilised (its attenuation margin is −peak), \
-                             otherwise it is phase-stabilised (its phase margin at the crossovers inside the band)."
+                             otherwise it is phase-stabilised (its phase margin at the crossovers inside the band); \
+                             with |L| above 0 dB across the whole band it is neither there (\"above 0 dB across \
+                             ±20 %\": no in-band margin; the margin table says whether the loop is stable)."
                                 .into(),
                         ),
                         Block::Table(Table {
