@@ -399,6 +399,17 @@ pub struct MuCriterion {
     pub critical_pole: Option<[f64; 2]>,
     /// σ_min(I − M(jω)Δ)/(1 + σ̄(M)σ̄(Δ)) of the LFT at the crossing: the µ certificate.
     pub singularity_residual: Option<f64>,
+    /// The pole of the true closed loop at `worst_delta` nearest the crossing, [re, im]: the
+    /// model re-trimmed and re-linearised there and the gain law evaluated exactly, not the
+    /// quadratic fit the search ran on. On the axis when the fit holds at the crossing; its real
+    /// part says how far the fit, which cannot follow the gain law's kinks (the schedule's clamps,
+    /// the mirror at P0 = 0) and is extrapolated beyond the box, moved the boundary.
+    pub true_pole_at_worst: Option<[f64; 2]>,
+    /// Why there is no `true_pole_at_worst` for a crossing: the true model cannot be built at
+    /// `worst_delta` (a flight time or roll rate outside the vehicle's data, the search having
+    /// looked up to three boxes out).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub true_pole_unavailable: Option<String>,
     /// Closed-loop eigenvalue computations the search spent.
     pub evaluations: usize,
 }
@@ -495,6 +506,8 @@ pub fn mu_criterion(
             parameters,
             critical_pole: None,
             singularity_residual: None,
+            true_pole_at_worst: None,
+            true_pole_unavailable: None,
             evaluations,
         });
     };
@@ -526,6 +539,22 @@ pub fn mu_criterion(
             .min_by(|x, y| (x - pole).norm().total_cmp(&(y - pole).norm()))
             .expect("eigenvalues");
     }
+    // The true closed loop at the worst case: how well the fit placed the boundary there.
+    let axis = Complex64::new(0.0, found.omega_rad_s);
+    let (true_pole_at_worst, true_pole_unavailable) =
+        match rm.true_closed_loop(vehicle, trajectory, gains, &found.delta) {
+            Ok(truth) => {
+                let p = truth
+                    .eigenvalues()
+                    .map_err(|e| ctx(format!("true closed-loop eigenvalues at the worst case: {e:?}")))?
+                    .iter()
+                    .map(|z| Complex64::new(z.re, z.im.abs()))
+                    .min_by(|x, y| (x - axis).norm().total_cmp(&(y - axis).norm()))
+                    .expect("eigenvalues");
+                (Some([p.re, p.im]), None)
+            }
+            Err(e) => (None, Some(e.to_string())),
+        };
     Ok(MuCriterion {
         k_max_upper: Some(found.k),
         k_box,
@@ -534,6 +563,8 @@ pub fn mu_criterion(
         parameters,
         critical_pole: Some([pole.re, pole.im]),
         singularity_residual: Some(residual),
+        true_pole_at_worst,
+        true_pole_unavailable,
         evaluations,
     })
 }
@@ -632,6 +663,9 @@ mod tests {
             // measured: 4.8e-4 rad/s from the axis at (55 s, 20 deg/s), against 0.035 at δ = 0;
             // 4.8e-5 against 0.0033 at (75 s, −30 deg/s)
             assert!(near.re.abs() < 1e-3 && (near.im.abs() - w).abs() < 0.05, "true plant at δ*: {near:?}");
+            // and the criterion reports that pole itself (analysis.json's `true_pole_at_worst`)
+            let [re, im] = mu.true_pole_at_worst.expect("a crossing has its true pole");
+            assert!(re.abs() < 1e-3 && (im - w).abs() < 0.05, "reported true pole [{re}, {im}]");
             assert!(near.re.abs() < 0.1 * near0.re.abs(), "true plant: {near:?} at δ*, {near0:?} at δ = 0");
         }
     }
