@@ -368,8 +368,6 @@ mod tests {
         StateSpace::new(a, b, cm, d, names(n, "x"), names(k, "u"), names(k, "y")).unwrap()
     }
 
-    /// The σ = 0 ranges for α = 2/3 (the loop below): (1 − 1/3)/(1 + 1/3) = 1/2, its inverse 2,
-    /// and 2·atan(1/3) = 36.87°; α = 2: (0, ∞) and 90°.
     /// A non-finite µ bound is an error naming its frequency, never a frequency dropped.
     #[test]
     fn a_non_finite_bound_names_its_frequency() {
@@ -379,6 +377,8 @@ mod tests {
         assert!(e.to_string().contains("the bound is not finite at ω = 2.5 rad/s"), "{e}");
     }
 
+    /// The σ = 0 ranges for α = 2/3 (the loop below): (1 − 1/3)/(1 + 1/3) = 1/2, its inverse 2,
+    /// and 2·atan(1/3) = 36.87°; α = 2: (0, ∞) and 90°.
     #[test]
     fn disk_ranges() {
         let (lo, hi) = disk_gain_range(2.0 / 3.0);
