@@ -317,8 +317,8 @@ mod tests {
     /// A[ξ̇1, w] = q̄S I[φ1] / (U M_G1) and A[w, ξ̇1] = q̄S I[φ1] / (U m) (∂α/∂w = 1/U,
     /// ∂α/∂ξ̇1 = −φ1/U), and beyond the paper's model's entries (the thrust's) A[ξ̇1, ξ1] gains
     /// −q̄S I[φ1 φ1'] / M_G1 and A[q, ξ1] gains −q̄S I[(η_CG − η) φ1'] / Iyy (∂α/∂ξ1 = −φ1'), to
-    /// 1e-4. Measured: 6.1e-8 at worst (15, 55 and 95 s, P0 0 and 20 deg/s). The analytic builder refuses a kind that is not its
-    /// model's.
+    /// 1e-4. Measured: 6.1e-8 at worst (15, 55 and 95 s, P0 0 and 20 deg/s). The analytic
+    /// builder refuses a kind that is not its model's.
     #[test]
     fn aeroelastic_entries_are_not_negligible() {
         let v = Vehicle::embedded().unwrap();

@@ -732,6 +732,13 @@ mod tests {
     use crate::multibody::testutil::nan_max;
     use crate::sim::launcher::{LauncherConfig, Structure};
 
+    /// The modal launcher as flown (three modes per plane), built at `t_s`, in still air.
+    fn modal_flight(v: &Vehicle, t_s: f64) -> Flight<'_> {
+        let cfg =
+            LauncherConfig { segments: 1, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
+        Flight::new(v, Launcher::build(v, t_s, cfg, Vector3::zeros()).unwrap(), Environment::default())
+    }
+
     /// The modal body's load moments `∫ s_c(η) b_i(η) b_j(η) dη` (`modal_load_points`' four-point Gauss
     /// rule on the tables' breakpoints) against two independent integrals at two grid times:
     /// (1) the rows of 1 and x against the load shapes' exact moments (the data's unit integral
@@ -742,9 +749,7 @@ mod tests {
     #[test]
     fn sim_modal_load_quadrature_is_exact_on_the_tables() {
         let v = Vehicle::embedded().unwrap();
-        let cfg =
-            LauncherConfig { segments: 1, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
-        let f = Flight::new(&v, Launcher::build(&v, 30.0, cfg, Vector3::zeros()).unwrap(), Environment::default());
+        let f = modal_flight(&v, 30.0);
         let m = f.launcher.modal.as_ref().unwrap();
         let s = f.launcher.chain.segments[0];
         let basis = |eta: f64, (phi, dphi): ModeValues| {
@@ -905,10 +910,7 @@ mod tests {
         let v = Vehicle::embedded().unwrap();
         let tr = Trajectory::integrate(&v).unwrap();
         let t = 52.3;
-        let cfg =
-            LauncherConfig { segments: 1, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
-        let l = Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap();
-        let mut f = Flight::new(&v, l, Environment::default());
+        let mut f = modal_flight(&v, t);
         let mut x = f.initial_state(&tr, t);
         let (nq, node) = (f.nq(), f.launcher.modal.as_ref().unwrap().node);
         let (qr, vr) = (f.launcher.model.q_range(node), f.launcher.model.v_range(node));
@@ -989,9 +991,7 @@ mod tests {
         let v = Vehicle::embedded().unwrap();
         let tr = Trajectory::integrate(&v).unwrap();
         let t = 50.0;
-        let cfg =
-            LauncherConfig { segments: 1, structure: Structure::Modal { modes_per_plane: 3 }, ..Default::default() };
-        let mut f = Flight::new(&v, Launcher::build(&v, t, cfg, Vector3::zeros()).unwrap(), Environment::default());
+        let mut f = modal_flight(&v, t);
         f.thrust_on = false;
         let (at, table) = {
             let m = f.launcher.modal.as_ref().unwrap();
