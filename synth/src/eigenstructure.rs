@@ -174,11 +174,38 @@ pub fn choose(a: &Mat<f64>, b: &Mat<f64>, target: &Target) -> Result<Chosen, Str
         *x *= phase;
     }
     if target.lambda.im == 0.0 {
+        // [A − λI, B] is real, so the real part of an admissible pair is admissible; it is also
+        // as close to a real wanted shape, but no longer of unit norm when the subspace gave a
+        // complex combination (a repeated direction): scale it again, then check the pair.
+        let dropped = v.iter().chain(&w).map(|x| x.im * x.im).sum::<f64>().sqrt();
         for x in v.iter_mut().chain(w.iter_mut()) {
             x.im = 0.0;
         }
+        let norm = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+        if norm.is_nan() || norm <= 1e-6 {
+            return Err(format!("the real eigenvector vanishes once its imaginary part ({dropped:.2e}) is dropped"));
+        }
+        for x in v.iter_mut().chain(w.iter_mut()) {
+            *x /= norm;
+        }
+    }
+    let residual = admissibility_residual(a, b, target.lambda, &v, &w);
+    if residual.is_nan() || residual > 1e-9 {
+        return Err(format!("the chosen pair leaves ‖(A − λI) v + B w‖ = {residual:.2e} (unit v)"));
     }
     Ok(Chosen { v, w })
+}
+
+/// ‖(A − λI) v + B w‖ for an admissible pair (v, w), 0 up to rounding.
+fn admissibility_residual(a: &Mat<f64>, b: &Mat<f64>, lambda: Complex64, v: &[Complex64], w: &[Complex64]) -> f64 {
+    (0..a.nrows())
+        .map(|i| {
+            let av: Complex64 = (0..a.ncols()).map(|j| a[(i, j)] * v[j]).sum();
+            let bw: Complex64 = (0..b.ncols()).map(|j| b[(i, j)] * w[j]).sum();
+            (av - lambda * v[i] + bw).norm_sqr()
+        })
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// The combination z of the admissible directions `nv` whose rows `rows` come closest to `vd`
@@ -452,6 +479,25 @@ mod tests {
         );
     }
 
+    /// A real eigenvalue whose decoupled optimum is a whole plane (three integrators, every
+    /// state an input, the wanted plane two of them): any member of that plane is optimal, and
+    /// the one returned must still be real, of unit norm, admissible and out of the other plane.
+    #[test]
+    fn a_real_eigenvalue_with_a_repeated_optimum_gets_a_real_unit_admissible_vector() {
+        let (a, b) = (Mat::<f64>::zeros(3, 3), Mat::<f64>::identity(3, 3));
+        let lambda = c(-2.0, 0.0);
+        let t = Target { lambda, shape: Shape::Decoupled { own: vec![0, 1], other: vec![2] }, label: "λ".into() };
+        let ch = choose(&a, &b, &t).unwrap();
+        let norm = ch.v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-12, "‖v‖ = {norm}");
+        assert!(ch.v.iter().chain(&ch.w).all(|x| x.im == 0.0), "{:?}", ch.v);
+        assert!(ch.v[2].norm() < 1e-12, "{:?}", ch.v);
+        // here (A − λI) v + B w = 2 v + w
+        assert!(ch.v.iter().zip(&ch.w).all(|(v, w)| (2.0 * v + w).norm() < 1e-12), "{:?} {:?}", ch.v, ch.w);
+        assert!(admissibility_residual(&a, &b, lambda, &ch.v, &ch.w) < 1e-12);
+        assert!(admissibility_residual(&a, &b, lambda, &ch.v, &[c(1.0, 0.0); 3]) > 0.1);
+    }
+
     /// Two double integrators, each behind a first-order lag (the roll-off ahead of the plant):
     /// states [f1, f2, x1, v1, x2, v2], the lags unmeasured. A shape wanted on the rigid rows
     /// only ([x1, v1] = [1, λ], the other plane 0) is reached exactly there, the lag rows left
@@ -509,6 +555,21 @@ mod tests {
         };
         let (x, y) = (choose(&a, &b, &full).unwrap(), choose(&a, &b, &on).unwrap());
         assert!(x.v.iter().zip(&y.v).all(|(p, q)| (p - q).norm() < 1e-13));
+        // and that choice is the least-squares one, checked without the SVD's subspace: the
+        // admissible v are the range of (λI − A)⁻¹ B, and the best multiple α v of the returned
+        // direction leaves a residual orthogonal to that whole range
+        let Shape::Like(vd) = &full.shape else { unreachable!() };
+        let resolvent = Mat::from_fn(6, 6, |i, j| c(if i == j { 1.0 } else { 0.0 }, 0.0) * l1 - c(a[(i, j)], 0.0))
+            .partial_piv_lu()
+            .solve(Mat::from_fn(6, 2, |i, j| c(b[(i, j)], 0.0)));
+        let dot = |p: &[Complex64], q: &[Complex64]| p.iter().zip(q).map(|(p, q)| p.conj() * q).sum::<Complex64>();
+        let alpha = dot(&x.v, vd) / dot(&x.v, &x.v);
+        let r: Vec<Complex64> = x.v.iter().zip(vd).map(|(v, d)| alpha * v - d).collect();
+        for j in 0..2 {
+            let col: Vec<Complex64> = (0..6).map(|i| resolvent[(i, j)]).collect();
+            let cos = dot(&col, &r).norm() / (dot(&col, &col).norm().sqrt() * dot(&r, &r).norm().sqrt());
+            assert!(cos < 1e-10, "residual not orthogonal to admissible direction {j}: {cos:.1e}");
+        }
         let bad = Target { shape: Shape::LikeOn { rows: vec![9], v: vec![c(1.0, 0.0)] }, ..full };
         assert!(choose(&a, &b, &bad).unwrap_err().contains("6 states"));
     }

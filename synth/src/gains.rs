@@ -192,6 +192,10 @@ impl GainSchedule {
         if self.schema_version != SCHEMA_VERSION {
             return Err(bad("schema_version", format!("is {}, this tool reads {SCHEMA_VERSION}", self.schema_version)));
         }
+        if self.k2.is_some() && self.k1.is_none() {
+            // `terms` pairs the matrices with `schedule` in order: a lone k2 would be read as K1
+            return Err(bad("k2", "is given without k1: the second scheduled matrix needs the first".into()));
+        }
         let (m, p) = (self.inputs.len(), self.measurements.len());
         let mats: Vec<(&str, &Vec<Vec<f64>>)> =
             [("k0", Some(&self.k0)), ("k1", self.k1.as_ref()), ("k2", self.k2.as_ref())]
@@ -412,6 +416,11 @@ mod tests {
         bad.k1 = Some(vec![vec![0.0; 2]; 2]);
         let e = bad.validate(Path::new("g.toml")).unwrap_err().to_string();
         assert!(e.contains("g.toml") && e.contains("k1"), "{e}");
+        let mut bad = g.clone();
+        bad.k1 = None;
+        bad.schedule.truncate(1);
+        let e = bad.validate(Path::new("g.toml")).unwrap_err().to_string();
+        assert!(e.contains("g.toml") && e.contains("`k2`") && e.contains("without k1"), "{e}");
         let mut bad = g;
         bad.k0[1][1] = f64::NAN;
         let e = bad.validate(Path::new("g.toml")).unwrap_err().to_string();

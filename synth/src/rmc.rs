@@ -377,27 +377,29 @@ pub(crate) fn tabulate(
         let k = gain_matrix(&gains, p0_deg_s, t_s);
         let acl = &plant.a + &plant.b * &k * &plant.c;
         let cl = eigenvalues(&acl)?;
-        let mut wanted = Vec::new();
-        let mut achieved = Vec::new();
+        let (labels, wanted): (Vec<&str>, Vec<Complex64>) = asg
+            .targets
+            .iter()
+            .flat_map(|t| {
+                let pair = if t.lambda.im != 0.0 { vec![t.lambda, t.lambda.conj()] } else { vec![t.lambda] };
+                pair.into_iter().map(move |lam| (t.label.as_str(), lam))
+            })
+            .unzip();
+        let achieved = match_poles(&wanted, &cl);
         let mut worst: f64 = 0.0;
-        for t in &asg.targets {
-            for lam in if t.lambda.im != 0.0 { vec![t.lambda, t.lambda.conj()] } else { vec![t.lambda] } {
-                let got = *cl.iter().min_by(|a, b| (*a - lam).norm().total_cmp(&(*b - lam).norm())).expect("poles");
-                let err = (got - lam).norm() / lam.norm();
-                if err > 1e-6 {
-                    return Err(RmcError::NotPlaced {
-                        t_s,
-                        p0_deg_s,
-                        label: t.label.clone(),
-                        wanted: fmt_c(lam),
-                        achieved: fmt_c(got),
-                        error: err,
-                    });
-                }
-                worst = worst.max(err);
-                wanted.push(lam);
-                achieved.push(got);
+        for ((label, &lam), &got) in labels.iter().zip(&wanted).zip(&achieved) {
+            let err = (got - lam).norm() / lam.norm();
+            if err > 1e-6 {
+                return Err(RmcError::NotPlaced {
+                    t_s,
+                    p0_deg_s,
+                    label: label.to_string(),
+                    wanted: fmt_c(lam),
+                    achieved: fmt_c(got),
+                    error: err,
+                });
             }
+            worst = worst.max(err);
         }
         gains.treated.push(TreatedModel {
             t_s,
@@ -411,6 +413,40 @@ pub(crate) fn tabulate(
     Ok((gains, treated))
 }
 
+/// The closed-loop pole matched to each wanted eigenvalue, every pole used at most once:
+/// the closest (wanted, pole) pairs are taken first. Matching each wanted value to its nearest
+/// pole on its own would let a repeated wanted eigenvalue that the loop achieves only once pass
+/// on that one pole. Needs `poles.len() >= wanted.len()` (the assignment never asks more).
+fn match_poles(wanted: &[Complex64], poles: &[Complex64]) -> Vec<Complex64> {
+    let mut pairs: Vec<(f64, usize, usize)> = wanted
+        .iter()
+        .enumerate()
+        .flat_map(|(i, w)| poles.iter().enumerate().map(move |(j, p)| ((p - w).norm() / w.norm(), i, j)))
+        .collect();
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut got, mut used) = (vec![None; wanted.len()], vec![false; poles.len()]);
+    for (_, i, j) in pairs {
+        if got[i].is_none() && !used[j] {
+            got[i] = Some(poles[j]);
+            used[j] = true;
+        }
+    }
+    got.into_iter().map(|g| g.expect("as many poles as wanted eigenvalues")).collect()
+}
+
+/// Whether a target's shape lies mostly in the plane of `states` (the angle third): more than
+/// half of a unit shape's energy there.
+fn in_plane(shape: &Shape, states: &[usize; 4]) -> bool {
+    match shape {
+        Shape::Decoupled { own, .. } => own.contains(&states[2]),
+        Shape::Like(v) => states.iter().map(|&i| v[i].norm_sqr()).sum::<f64>() > 0.5,
+        // LikeOn's shape is indexed by position in `rows`, not by state
+        Shape::LikeOn { rows, v } => {
+            rows.iter().zip(v).filter(|(r, _)| states.contains(r)).map(|(_, x)| x.norm_sqr()).sum::<f64>() > 0.5
+        }
+    }
+}
+
 /// The classic decoupled controller (Eq. 4-38): each plane designed alone,
 /// the pitch row on [w, q, θ, ∫θ], the yaw row on [v, r, ψ, ∫ψ].
 fn classic_gain(assignments: &[ModelAssignment]) -> Result<(Mat<f64>, f64), RmcError> {
@@ -419,14 +455,10 @@ fn classic_gain(assignments: &[ModelAssignment]) -> Result<(Mat<f64>, f64), RmcE
     let mut k = Mat::<f64>::zeros(2, q);
     let mut residual: f64 = 0.0;
     for (plane, row, states) in [("pitch", 0usize, [4usize, 5, 6, 7]), ("yaw", 1usize, [0usize, 1, 2, 3])] {
-        let own = |t: &Target| match &t.shape {
-            Shape::Decoupled { own, .. } => own.contains(&states[2]),
-            Shape::Like(v) | Shape::LikeOn { v, .. } => states.iter().map(|&i| v[i].norm_sqr()).sum::<f64>() > 0.5,
-        };
         let targets: Vec<Target> = model
             .targets
             .iter()
-            .filter(|t| own(t))
+            .filter(|t| in_plane(&t.shape, &states))
             .map(|t| Target {
                 lambda: t.lambda,
                 shape: Shape::Like(vec![Complex64::new(1.0, 0.0); 4]),
@@ -499,5 +531,47 @@ pub fn fmt_c(z: Complex64) -> String {
         format!("{:.4}", z.re)
     } else {
         format!("{:.4}{:+.4}j", z.re, z.im)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(re: f64, im: f64) -> Complex64 {
+        Complex64::new(re, im)
+    }
+
+    /// A shape given on some rows is judged by the states those rows are: here rows 2..10 of a
+    /// plant with two lag states ahead, the shape all on the pitch plane's states 4..8.
+    #[test]
+    fn a_shape_on_some_rows_is_placed_in_the_plane_of_its_states() {
+        let (pitch, yaw) = ([4usize, 5, 6, 7], [0usize, 1, 2, 3]);
+        let rows: Vec<usize> = (2..10).collect();
+        // positions 2..6 of the shape are states 4..8
+        let v: Vec<Complex64> = (0..8).map(|p| c(if (2..6).contains(&p) { 0.5 } else { 0.0 }, 0.0)).collect();
+        let on = Shape::LikeOn { rows, v: v.clone() };
+        assert!(in_plane(&on, &pitch) && !in_plane(&on, &yaw));
+        // the same numbers read as a full-state shape lie on states 2..6: neither plane's majority
+        assert!(!in_plane(&Shape::Like(v.clone()), &pitch));
+        let full: Vec<Complex64> = (0..10).map(|i| c(if (4..8).contains(&i) { 0.5 } else { 0.0 }, 0.0)).collect();
+        assert!(in_plane(&Shape::Like(full), &pitch));
+        assert!(in_plane(&Shape::Decoupled { own: vec![4, 5, 6, 7], other: vec![0, 1, 2, 3] }, &pitch));
+    }
+
+    /// A double wanted eigenvalue achieved once must come out unmatched on its second copy:
+    /// matching each wanted value to its own nearest pole gave −1 twice here.
+    #[test]
+    fn a_repeated_wanted_eigenvalue_needs_two_poles() {
+        let poles = [c(-1.0, 0.0), c(-1.5, 0.0), c(-2.0, 3.0), c(-2.0, -3.0)];
+        let got = match_poles(&[c(-1.0, 0.0), c(-1.0, 0.0)], &poles);
+        assert_eq!(got[0], c(-1.0, 0.0));
+        assert_eq!(got[1], c(-1.5, 0.0));
+        // a conjugate pair takes both of its poles, whatever the order asked
+        let got = match_poles(&[c(-2.0, -3.0), c(-1.0, 0.0), c(-2.0, 3.0)], &poles);
+        assert_eq!(got, vec![c(-2.0, -3.0), c(-1.0, 0.0), c(-2.0, 3.0)]);
+        // the closest pairs first: −1.4 must not take −1.5 before −1.49 does
+        let got = match_poles(&[c(-1.4, 0.0), c(-1.49, 0.0)], &[c(-1.5, 0.0), c(-1.3, 0.0)]);
+        assert_eq!(got, vec![c(-1.3, 0.0), c(-1.5, 0.0)]);
     }
 }
