@@ -50,7 +50,7 @@ fn critical_triplet(worst: &ClosedLoopMetrics, criterion: &str, design: &Design)
             // |Re c| scaled by min_k_max / k; the step is bounded to a factor of 2.
             let [re, im] = mu.critical_pole.expect("checked");
             let c = Complex64::new(re, im);
-            let need = design.robustness.map_or(1.0, |r| r.min_k_max) / mu.k_max_upper.unwrap_or(1.0);
+            let need = design.robustness.map_or(1.0, |r| r.min_k_max) / mu.judged_k_max().unwrap_or(1.0);
             (c, Complex64::new(c.re * (1.2 * need).clamp(1.2, 2.0), c.im))
         }
         _ if !worst.stable => {

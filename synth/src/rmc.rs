@@ -106,7 +106,7 @@ pub fn violation(m: &ClosedLoopMetrics, design: &Design, use_: &IterationCriteri
             ("coupling psi to theta", over(m.coupling_psi_to_theta, spec.coupling), m.coupling_psi_to_theta),
         ]);
     }
-    if let (true, Some(r), Some(k)) = (use_.mu, &design.robustness, m.mu.as_ref().and_then(|mu| mu.k_max_upper)) {
+    if let (true, Some(r), Some(k)) = (use_.mu, &design.robustness, m.mu.as_ref().and_then(|mu| mu.judged_k_max())) {
         terms.push((MU_CRITERION, (1.0 - k / r.min_k_max).max(0.0), k));
     }
     let total: f64 = terms.iter().map(|t| t.1).sum();
@@ -517,7 +517,7 @@ pub fn analyse_grid(
         if let (Some(r), true) = (&design.robustness, m.stable) {
             let mu = crate::robust::mu_criterion(vehicle, trajectory, gains, lila.t_s, lila.p0_deg_s, r)
                 .map_err(|e| RmcError::Numerical(e.to_string()))?;
-            m.meets_spec &= mu.k_max_upper.is_none_or(|k| k >= r.min_k_max);
+            m.meets_spec &= mu.judged_k_max().is_none_or(|k| k >= r.min_k_max);
             m.mu = Some(mu);
         }
         out.push(m);

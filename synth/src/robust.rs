@@ -405,13 +405,72 @@ pub struct MuCriterion {
     /// part says how far the fit, which cannot follow the gain law's kinks (the schedule's clamps,
     /// the mirror at P0 = 0) and is extrapolated beyond the box, moved the boundary.
     pub true_pole_at_worst: Option<[f64; 2]>,
-    /// Why there is no `true_pole_at_worst` for a crossing: the true model cannot be built at
-    /// `worst_delta` (a flight time or roll rate outside the vehicle's data, the search having
-    /// looked up to three boxes out).
+    /// Why there is no `true_pole_at_worst` for a crossing, or why the ray of `k_true_on_ray`
+    /// stops short of `k_box`: the true model or its eigenvalues cannot be computed there (a
+    /// flight time or roll rate outside the vehicle's data, the search having looked up to three
+    /// boxes out).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub true_pole_unavailable: Option<String>,
+    /// Along the ray of `worst_delta`, the smallest size ‖δ‖∞ at which the true closed loop
+    /// (re-trimmed, re-linearised, the gain law evaluated exactly with its clamps and mirror)
+    /// has a pole on the axis; None when it stays stable up to `true_ray_checked_to`. A point
+    /// of the true system, so an upper bound of its k_max when the fit has missed a kink.
+    pub k_true_on_ray: Option<f64>,
+    /// How far along that ray the true closed loop was examined, in units of the box: `k_box`,
+    /// or less where the true model cannot be built (reason in `true_pole_unavailable`).
+    pub true_ray_checked_to: f64,
     /// Closed-loop eigenvalue computations the search spent.
     pub evaluations: usize,
+}
+
+impl MuCriterion {
+    /// The k_max the iteration and the specification judge: the smaller of the fitted model's
+    /// crossing and the true closed loop's on the same ray, so that neither a fit that misses
+    /// a kink of the gain law nor a truncation can pass a table the true loop fails.
+    pub fn judged_k_max(&self) -> Option<f64> {
+        match (self.k_max_upper, self.k_true_on_ray) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+}
+
+/// Points of the coarse scan of the true closed loop along the worst-case ray before the
+/// first unstable one is bisected; finer than the fitted crossing's own spacing from 0 would
+/// need, since the true loop's abscissa is smooth along the ray between the gain law's kinks.
+const TRUE_RAY_SCAN: usize = 24;
+
+/// The first size s ∈ (0, s_max] along the unit-∞-norm direction `dir` at which `abscissa`
+/// (the true closed loop's largest real part, rad/s) reaches 0, to 1e-4 relative: a scan of
+/// [`TRUE_RAY_SCAN`] points then bisection. Returns (crossing, checked_to, why it stopped short).
+fn first_crossing_on_ray(
+    dir: &[f64],
+    s_max: f64,
+    mut abscissa: impl FnMut(&[f64]) -> Result<f64, String>,
+) -> (Option<f64>, f64, Option<String>) {
+    let at = |s: f64| dir.iter().map(|d| s * d).collect::<Vec<f64>>();
+    let mut stable_to = 0.0;
+    for i in 1..=TRUE_RAY_SCAN {
+        let s = s_max * i as f64 / TRUE_RAY_SCAN as f64;
+        match abscissa(&at(s)) {
+            Ok(re) if re < 0.0 => stable_to = s,
+            Ok(_) => {
+                let (mut lo, mut hi) = (stable_to, s);
+                while hi - lo > 1e-4 * hi {
+                    let mid = 0.5 * (lo + hi);
+                    match abscissa(&at(mid)) {
+                        Ok(re) if re < 0.0 => lo = mid,
+                        Ok(_) => hi = mid,
+                        // built at both ends, so a failure between them is the model's, loud
+                        Err(e) => return (None, lo, Some(e)),
+                    }
+                }
+                return (Some(hi), hi, None);
+            }
+            Err(e) => return (None, stable_to, Some(e)),
+        }
+    }
+    (None, s_max, None)
 }
 
 /// The sizes of the uncertainty box of the rigid µ criterion.
@@ -508,6 +567,8 @@ pub fn mu_criterion(
             singularity_residual: None,
             true_pole_at_worst: None,
             true_pole_unavailable: None,
+            k_true_on_ray: None,
+            true_ray_checked_to: 0.0,
             evaluations,
         });
     };
@@ -555,6 +616,15 @@ pub fn mu_criterion(
             }
             Err(e) => (None, Some(e.to_string())),
         };
+    // The true closed loop along the same ray, out to the search's box.
+    let dir: Vec<f64> = found.delta.iter().map(|d| d / found.k).collect();
+    let true_abscissa = |d: &[f64]| -> Result<f64, String> {
+        let a = rm.true_closed_loop(vehicle, trajectory, gains, d).map_err(|e| e.to_string())?;
+        let ev = a.eigenvalues().map_err(|e| format!("true closed-loop eigenvalues at δ = {d:?}: {e:?}"))?;
+        Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
+    };
+    let (k_true_on_ray, true_ray_checked_to, stopped) = first_crossing_on_ray(&dir, k_box, true_abscissa);
+    let true_pole_unavailable = true_pole_unavailable.or(stopped.map(|e| format!("along the worst-case ray: {e}")));
     Ok(MuCriterion {
         k_max_upper: Some(found.k),
         k_box,
@@ -565,6 +635,8 @@ pub fn mu_criterion(
         singularity_residual: Some(residual),
         true_pole_at_worst,
         true_pole_unavailable,
+        k_true_on_ray,
+        true_ray_checked_to,
         evaluations,
     })
 }
@@ -667,7 +739,44 @@ mod tests {
             let [re, im] = mu.true_pole_at_worst.expect("a crossing has its true pole");
             assert!(re.abs() < 1e-3 && (im - w).abs() < 0.05, "reported true pole [{re}, {im}]");
             assert!(near.re.abs() < 0.1 * near0.re.abs(), "true plant: {near:?} at δ*, {near0:?} at δ = 0");
+            // the true loop along the same ray crosses where the fit does, to the fit's accuracy,
+            // and the criterion judges the smaller of the two
+            let kt = mu.k_true_on_ray.expect("the true loop crosses on the ray");
+            println!("  true closed loop on the ray: crossing at {kt:.4} (fit {k:.4})");
+            assert!((kt - k).abs() < 0.05 * k, "true crossing {kt} against the fit's {k}");
+            assert_eq!(mu.judged_k_max(), Some(k.min(kt)));
+            assert_eq!(mu.true_ray_checked_to, kt);
+            let truth_at = |s: f64| {
+                let d: Vec<f64> = mu.worst_delta.iter().map(|x| s / k * x).collect();
+                rm.true_closed_loop(&v, &tr, &gains, &d).unwrap().eigenvalues().unwrap()
+            };
+            let top = |ev: Vec<Complex64>| ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+            assert!(top(truth_at(0.999 * kt)) < 0.0 && top(truth_at(1.001 * kt)) > 0.0);
         }
+    }
+
+    /// The scan and bisection along a ray, on an abscissa known in closed form:
+    /// re(δ) = ‖δ‖² − 0.25 on the direction (1, −0.5) crosses at s = 0.5 / √1.25.
+    #[test]
+    fn the_first_crossing_on_a_ray_is_found_and_a_failure_stops_the_scan() {
+        let dir = [1.0, -0.5];
+        let quadratic = |d: &[f64]| Ok(d.iter().map(|x| x * x).sum::<f64>() - 0.25);
+        let (k, to, why) = first_crossing_on_ray(&dir, 3.0, quadratic);
+        let exact = 0.5 / 1.25_f64.sqrt();
+        let k = k.expect("a crossing");
+        assert!(k >= exact && k - exact <= 1e-4 * k, "{k} against {exact}");
+        assert_eq!((to, why), (k, None));
+        // the first of two crossings, an unstable island beyond a stable gap
+        let island = |d: &[f64]| Ok(if (1.0..1.2).contains(&d[0]) || d[0] > 2.0 { 1.0 } else { -1.0 });
+        let (k, _, _) = first_crossing_on_ray(&dir, 3.0, island);
+        assert!((k.unwrap() - 1.0).abs() <= 1e-4, "{k:?}");
+        // stable throughout: checked to the end
+        assert_eq!(first_crossing_on_ray(&dir, 3.0, |_| Ok(-1.0)), (None, 3.0, None));
+        // a model that cannot be built beyond 1.3: stable to the last built point, and why
+        let partial = |d: &[f64]| if d[0] > 1.3 { Err("T outside the data".to_string()) } else { Ok(-1.0) };
+        let (k, to, why) = first_crossing_on_ray(&dir, 3.0, partial);
+        assert_eq!((k, to), (None, 1.25));
+        assert_eq!(why.as_deref(), Some("T outside the data"));
     }
 
     /// Issue 5's cross-check on a launcher case: the rigid closed loop of the final table at

@@ -140,8 +140,8 @@ fn off_grid_models_behave_like_their_neighbours() {
 /// where the Step 3 table is least robust (T = 65, 75 s; P0 = ±30 deg/s): step B.1 finds a
 /// model with k_max < 1 and its critical triplet (the drift pair the worst parameters carry onto
 /// the axis); steps are accepted on the real-µ criterion, and the iteration ends with every
-/// model's k_max upper bound (the margin of the destabilising perturbation found, which the
-/// criterion judges) at or above 1 while the three design-file models keep the eigenvalues Step 3
+/// model's judged k_max (the smaller of the fitted model's destabilising perturbation and the
+/// true closed loop's on the same ray) at or above 1 while the three design-file models keep the eigenvalues Step 3
 /// assigned (checked
 /// on fresh eigenvalues of the final gains). The models the iteration adds are assigned on their
 /// analysed plants (roll-off in the loop) and are not re-checked here; an accepted step lowers
@@ -156,13 +156,21 @@ fn mu_iteration_raises_the_robust_margin_and_keeps_the_treated_eigenvalues() {
     initial.max_iterations = 0;
     let before = run(&initial, &v, &t).unwrap();
     let k_min = |g: &[synth::closed_loop::ClosedLoopMetrics]| {
-        nan_min(g.iter().map(|m| m.mu.as_ref().unwrap().k_max_upper.unwrap_or(f64::INFINITY)))
+        nan_min(g.iter().map(|m| m.mu.as_ref().unwrap().judged_k_max().unwrap_or(f64::INFINITY)))
     };
     let out = run(&d, &v, &t).unwrap();
     for l in &out.log {
         println!("{l}");
     }
-    println!("smallest k_max upper bound: {:.4} -> {:.4}", k_min(&before.grid), k_min(&out.grid));
+    println!("smallest judged k_max: {:.4} -> {:.4}", k_min(&before.grid), k_min(&out.grid));
+    // every crossing of the fit was followed on the true loop, and the judged value is the smaller
+    for m in before.grid.iter().chain(&out.grid) {
+        let mu = m.mu.as_ref().unwrap();
+        if let Some(k) = mu.k_max_upper {
+            assert!(mu.true_ray_checked_to > 0.0, "({} s, {} deg/s): ray not followed", m.t_s, m.p0_deg_s);
+            assert!(mu.judged_k_max().unwrap() <= k.min(mu.k_true_on_ray.unwrap_or(f64::INFINITY)));
+        }
+    }
     assert!(k_min(&before.grid) < 1.0, "the Step 3 table is not robust there: {}", k_min(&before.grid));
     let accepted: Vec<_> = out.iterations.iter().filter(|s| s.outcome.contains("accepted")).collect();
     assert!(!accepted.is_empty(), "{:?}", out.iterations);

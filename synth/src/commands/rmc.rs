@@ -78,19 +78,27 @@ pub fn print_grid_summary(grid: &[ClosedLoopMetrics]) {
     worst("coupling psi -> theta", &|m| m.coupling_psi_to_theta, "");
     // The real-µ criterion, when the design asked for it.
     let with_mu: Vec<_> = grid.iter().filter_map(|m| m.mu.as_ref().map(|mu| (m, mu))).collect();
-    if let Some((m, mu)) = with_mu
-        .iter()
-        .min_by(|a, b| a.1.k_max_upper.unwrap_or(f64::INFINITY).total_cmp(&b.1.k_max_upper.unwrap_or(f64::INFINITY)))
-    {
-        match (mu.k_max_upper, mu.omega_rad_s) {
-            (Some(k), Some(w)) => println!(
-                "  worst robust margin k_max (≤) {k:>10.4}        at T = {} s, P0 = {} deg/s: a pole on the axis at {w:.4} rad/s for {} = {:?}",
-                m.t_s,
-                m.p0_deg_s,
-                mu.parameters.join(", "),
-                mu.worst_delta.iter().map(|d| (d * 1e4).round() / 1e4).collect::<Vec<_>>()
-            ),
-            _ => println!("  robust margin: no destabilising parameters within {} times the box on any model", mu.k_box),
+    if let Some((m, mu)) = with_mu.iter().min_by(|a, b| {
+        a.1.judged_k_max().unwrap_or(f64::INFINITY).total_cmp(&b.1.judged_k_max().unwrap_or(f64::INFINITY))
+    }) {
+        match (mu.judged_k_max(), mu.omega_rad_s) {
+            (Some(k), Some(w)) => {
+                println!(
+                    "  worst robust margin k_max (≤) {k:>10.4}        at T = {} s, P0 = {} deg/s: a pole on the axis at {w:.4} rad/s for {} = {:?}",
+                    m.t_s,
+                    m.p0_deg_s,
+                    mu.parameters.join(", "),
+                    mu.worst_delta.iter().map(|d| (d * 1e4).round() / 1e4).collect::<Vec<_>>()
+                );
+                let fitted = mu.k_max_upper.map_or("none".to_string(), |k| format!("{k:.4}"));
+                let truth = mu
+                    .k_true_on_ray
+                    .map_or(format!("stable to {:.4} times the box", mu.true_ray_checked_to), |k| format!("{k:.4}"));
+                println!("    (fitted model {fitted}; true closed loop on the same ray {truth})");
+            }
+            _ => {
+                println!("  robust margin: no destabilising parameters within {} times the box on any model", mu.k_box)
+            }
         }
     }
 }
