@@ -35,8 +35,56 @@ pub struct ScheduleVariable {
     pub abs: bool,
     pub offset: f64,
     pub scale: f64,
+    /// Clamp bounds; ±∞ leaves a side open (written `"-inf"`/`"inf"`, see [`bound`]).
+    #[serde(with = "bound")]
     pub lo: f64,
+    #[serde(with = "bound")]
     pub hi: f64,
+}
+
+/// A clamp bound that may be infinite. JSON has no infinity (serde_json writes it as `null`,
+/// which then does not read back as a number), so ±∞ is written as the strings `"inf"` and
+/// `"-inf"` in both formats; a number, TOML's own `inf`, or those strings are read.
+mod bound {
+    use serde::de::{self, Visitor};
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        match *x {
+            f64::INFINITY => s.serialize_str("inf"),
+            f64::NEG_INFINITY => s.serialize_str("-inf"),
+            x => s.serialize_f64(x),
+        }
+    }
+
+    struct Bound;
+
+    impl Visitor<'_> for Bound {
+        type Value = f64;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a number, \"inf\" or \"-inf\"")
+        }
+        fn visit_f64<E: de::Error>(self, x: f64) -> Result<f64, E> {
+            Ok(x)
+        }
+        fn visit_i64<E: de::Error>(self, x: i64) -> Result<f64, E> {
+            Ok(x as f64)
+        }
+        fn visit_u64<E: de::Error>(self, x: u64) -> Result<f64, E> {
+            Ok(x as f64)
+        }
+        fn visit_str<E: de::Error>(self, x: &str) -> Result<f64, E> {
+            match x {
+                "inf" | "+inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                _ => Err(E::invalid_value(de::Unexpected::Str(x), &self)),
+            }
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        d.deserialize_any(Bound)
+    }
 }
 
 impl ScheduleVariable {
@@ -426,6 +474,31 @@ mod tests {
         let e = bad.validate(Path::new("g.toml")).unwrap_err().to_string();
         assert!(e.contains("g.toml") && e.contains("k0[1][1]") && e.contains("NaN"), "{e}");
         assert!(utc_now().ends_with('Z') && utc_now().len() == 20);
+    }
+
+    /// An open clamp side survives both formats (JSON has no infinity: serde_json's `null` did
+    /// not read back), the native TOML `inf` and plain numbers are read, and a bound that is
+    /// neither a number nor ±inf is refused naming what was found.
+    #[test]
+    fn open_clamp_bounds_round_trip_through_toml_and_json() {
+        let mut g = sample();
+        g.schedule[0].lo = f64::NEG_INFINITY;
+        g.schedule[1].hi = f64::INFINITY;
+        let json = g.to_json();
+        assert!(json.contains("\"lo\": \"-inf\"") && json.contains("\"hi\": \"inf\""), "{json}");
+        assert_eq!(serde_json::from_str::<GainSchedule>(&json).unwrap(), g);
+        assert_eq!(toml::from_str::<GainSchedule>(&g.to_toml()).unwrap(), g);
+        // TOML's own infinity and an integer bound
+        let native = g.to_toml().replace("lo = \"-inf\"", "lo = -inf").replace("hi = \"inf\"", "hi = +inf");
+        assert!(native.contains("lo = -inf"), "{native}");
+        assert_eq!(toml::from_str::<GainSchedule>(&native).unwrap(), g);
+        assert_eq!(g.schedule[0].hi, 1.0);
+        let int = json.replacen("\"hi\": 1.0", "\"hi\": 1", 1);
+        assert_ne!(int, json);
+        assert_eq!(serde_json::from_str::<GainSchedule>(&int).unwrap().schedule[0].hi, 1.0);
+        let e = serde_json::from_str::<GainSchedule>(&json.replace("\"-inf\"", "\"minus\"")).unwrap_err().to_string();
+        assert!(e.contains("minus") && e.contains("\"-inf\""), "{e}");
+        g.validate(Path::new("g.json")).unwrap();
     }
 
     /// The provenance time stamp against dates known independently: the epoch, a leap day of a

@@ -104,6 +104,15 @@ fn complex(z: [f64; 2]) -> String {
     }
 }
 
+/// A clamp bound: an open side is shown as ∞, not as a missing value.
+fn bound_cell(x: f64) -> Cell {
+    match x {
+        f64::INFINITY => Cell::text("+∞"),
+        f64::NEG_INFINITY => Cell::text("−∞"),
+        x => Cell::number(Some(x), 3),
+    }
+}
+
 fn yes_alarm(ok: bool, yes: &str, no: &str) -> Cell {
     if ok {
         Cell::text(yes)
@@ -258,8 +267,8 @@ impl ReportData {
                             Cell::text(x),
                             Cell::number(Some(v.offset), 3),
                             Cell::number(Some(v.scale), 3),
-                            Cell::number(Some(v.lo), 3),
-                            Cell::number(Some(v.hi), 3),
+                            bound_cell(v.lo),
+                            bound_cell(v.hi),
                         ]
                     })
                     .collect(),
@@ -715,6 +724,13 @@ mod tests {
         let e = assignment_error(&assigned, &achieved).unwrap();
         assert!((e - 1e-3 / 2f64.sqrt()).abs() < 1e-12, "{e}");
         assert_eq!(assignment_error(&assigned, &[]), None);
+    }
+
+    #[test]
+    fn an_open_clamp_side_reads_as_infinity() {
+        assert_eq!(bound_cell(f64::NEG_INFINITY).text, "−∞");
+        assert_eq!(bound_cell(f64::INFINITY).text, "+∞");
+        assert_eq!(bound_cell(-1.0).text, "-1.000");
     }
 
     #[test]
