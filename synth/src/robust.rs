@@ -232,6 +232,32 @@ impl RobustModel {
         self.nominal.sample(vehicle, trajectory, gains, &self.model.parameters, delta)
     }
 
+    /// The largest real part (rad/s) of the true closed loop's poles at normalised δ: the
+    /// model re-trimmed and re-linearised there, the gain law evaluated exactly. A failed or
+    /// non-finite eigenvalue computation is an error naming δ.
+    pub fn true_abscissa(
+        &self,
+        vehicle: &Vehicle,
+        trajectory: &Trajectory,
+        gains: &GainSchedule,
+        delta: &[f64],
+    ) -> Result<f64, RobustError> {
+        let a = self.true_closed_loop(vehicle, trajectory, gains, delta)?;
+        let fail = |message: String| RobustError::Sample {
+            t_s: self.t_s,
+            p0_deg_s: self.p0_deg_s,
+            delta: delta.to_vec(),
+            message,
+        };
+        let ev = a.eigenvalues().map_err(|e| fail(format!("true closed-loop eigenvalues: {e:?}")))?;
+        let top = ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        if top.is_finite() {
+            Ok(top)
+        } else {
+            Err(fail(format!("true closed-loop eigenvalues: largest real part {top}")))
+        }
+    }
+
     /// Largest relative error ‖A_fit(δ) − A_true(δ)‖/‖A_true(δ)‖ over the box's corners and
     /// `extra` deterministic interior points.
     pub fn fit_error(
@@ -315,6 +341,8 @@ impl RobustModel {
             abscissa_lft_rad_s,
             abscissa_fit_rad_s,
             confirmed: abscissa_fit_rad_s >= -WORST_CASE_CONFIRM_RAD_S,
+            abscissa_true_rad_s: None,
+            true_unavailable: None,
         })
     }
 }
@@ -325,13 +353,20 @@ impl RobustModel {
 pub const WORST_CASE_CONFIRM_RAD_S: f64 = 1e-3;
 
 /// [`RobustModel::check_worst_case`]: the largest real part of the closed-loop poles at the
-/// worst case, of the LFT and of the fitted model.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// worst case, of the LFT and of the fitted model, and (filled by the caller that has the
+/// vehicle, [`RobustModel::true_abscissa`]) of the true closed loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WorstCaseCheck {
     pub abscissa_lft_rad_s: f64,
     pub abscissa_fit_rad_s: f64,
     /// The fitted model's pole is within [`WORST_CASE_CONFIRM_RAD_S`] of the axis (or beyond).
     pub confirmed: bool,
+    /// The true closed loop (re-trimmed, gain law exact) at the worst case: how far the fit
+    /// and the truncation together moved the boundary. None where it cannot be computed.
+    pub abscissa_true_rad_s: Option<f64>,
+    /// Why `abscissa_true_rad_s` is None.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub true_unavailable: Option<String>,
 }
 
 /// k_max by brute force: the smallest ‖δ‖∞ over a grid of `per_axis` points per parameter on
@@ -618,12 +653,9 @@ pub fn mu_criterion(
         };
     // The true closed loop along the same ray, out to the search's box.
     let dir: Vec<f64> = found.delta.iter().map(|d| d / found.k).collect();
-    let true_abscissa = |d: &[f64]| -> Result<f64, String> {
-        let a = rm.true_closed_loop(vehicle, trajectory, gains, d).map_err(|e| e.to_string())?;
-        let ev = a.eigenvalues().map_err(|e| format!("true closed-loop eigenvalues at δ = {d:?}: {e:?}"))?;
-        Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
-    };
-    let (k_true_on_ray, true_ray_checked_to, stopped) = first_crossing_on_ray(&dir, k_box, true_abscissa);
+    let (k_true_on_ray, true_ray_checked_to, stopped) = first_crossing_on_ray(&dir, k_box, |d| {
+        rm.true_abscissa(vehicle, trajectory, gains, d).map_err(|e| e.to_string())
+    });
     let true_pole_unavailable = true_pole_unavailable.or(stopped.map(|e| format!("along the worst-case ray: {e}")));
     Ok(MuCriterion {
         k_max_upper: Some(found.k),
@@ -826,6 +858,12 @@ mod tests {
         let check = rm.check_worst_case(&lft, &worst).unwrap();
         println!("worst case on the fitted model: {check:?}");
         assert!(check.confirmed, "{check:?}");
+        // and the true closed loop near the axis there, to the fit's accuracy; its nominal
+        // (δ = 0) is well inside
+        let truth = rm.true_abscissa(&v, &tr, &gains, &worst).unwrap();
+        let nominal = rm.true_abscissa(&v, &tr, &gains, &[0.0; 3]).unwrap();
+        println!("true closed loop at the worst case: abscissa {truth:e} rad/s (nominal {nominal:e})");
+        assert!(truth.abs() < 0.1 * nominal.abs(), "true abscissa {truth:e}, nominal {nominal:e}");
     }
 
     /// The flexible LFT at the rank tolerance 1e-4 (the default until 2026-12-22) puts a crossing

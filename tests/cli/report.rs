@@ -251,6 +251,24 @@ fn report_highlights_the_worst_margins_that_synth_margins_computes() {
     assert!(highlighted >= 1, "no multi-loop disk margin highlighted: {rigid}");
 }
 
+/// `synth mu`'s worst case re-evaluated on the true closed loop (re-trimmed at the worst
+/// parameters, the gain law exact): with the aerodynamic coefficients alone the fit is exact
+/// (fit error at round-off), so the true loop has its pole on the axis there, as the LFT does.
+#[test]
+fn mu_worst_case_puts_the_true_closed_loop_on_the_axis() {
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(mu_file()).unwrap()).unwrap();
+    let m = &v["models"][0];
+    assert!(m["fit_error"].as_f64().unwrap() < 1e-10, "{m}");
+    assert!(m["k_max_upper"].as_f64().unwrap().is_finite(), "{m}");
+    let check = &m["worst_case_check"];
+    let truth = check["abscissa_true_rad_s"].as_f64().unwrap_or_else(|| panic!("no true abscissa: {check}"));
+    // measured −6.4e-12 rad/s at (55 s, 20 deg/s), cna = 0.3085 of nominal
+    assert!(truth.abs() < 1e-8, "true loop's largest real part {truth:e} at the worst case");
+    assert!(check.get("true_unavailable").is_none(), "{check}");
+    let md = std::fs::read_to_string(mu_file().with_file_name("margins.md")).unwrap();
+    assert!(md.contains("true loop's largest Re"), "{md}");
+}
+
 #[test]
 fn report_without_optional_inputs_says_what_is_missing() {
     let out = tmp("report-bare");

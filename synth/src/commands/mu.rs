@@ -469,8 +469,15 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                     let (worst_case_check, status) = if !m.k_max_upper.is_finite() {
                         (None, status)
                     } else {
-                        match rm.check_worst_case(&lft, &delta) {
-                            Ok(c) if !c.confirmed => (Some(c), format!(
+                        let checked = rm.check_worst_case(&lft, &delta).map(|mut c| {
+                            match rm.true_abscissa(&vehicle, &trajectory, &gains, &delta) {
+                                Ok(a) => c.abscissa_true_rad_s = Some(a),
+                                Err(e) => c.true_unavailable = Some(e.to_string()),
+                            }
+                            c
+                        });
+                        match checked {
+                            Ok(c) if !c.confirmed => (Some(c.clone()), format!(
                                 "{status}; k_max upper not confirmed on the fitted model: its nearest pole at the worst case is {:.2e} rad/s from the axis (the LFT's {:.2e}), the crossing is the truncation's: rerun with a --rank-tol below {:e}",
                                 -c.abscissa_fit_rad_s, -c.abscissa_lft_rad_s, args.rank_tol
                             )),
@@ -536,7 +543,14 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
         args.gains.display()
     );
     for m in &table {
-        let worst: Vec<String> = m.worst_case.iter().map(|(n, v)| format!("{n} = {v:.4}")).collect();
+        let mut worst: Vec<String> = m.worst_case.iter().map(|(n, v)| format!("{n} = {v:.4}")).collect();
+        if let Some(c) = &m.worst_case_check {
+            // the true closed loop there: on the axis when the fit and truncation hold
+            worst.push(
+                c.abscissa_true_rad_s
+                    .map_or("true loop not computed".to_string(), |a| format!("true loop's largest Re {a:.1e} rad/s")),
+            );
+        }
         let blocks: Vec<String> = m.blocks.iter().map(|b| (-b[0]).to_string()).collect();
         let _ = writeln!(
             md,
@@ -603,6 +617,8 @@ mod tests {
                 abscissa_lft_rad_s: 0.0,
                 abscissa_fit_rad_s: -0.5,
                 confirmed: false,
+                abscissa_true_rad_s: None,
+                true_unavailable: Some("T outside the data".into()),
             }),
             lower_bound_method: "parameter-space crossing".into(),
             branch_and_bound: None,
