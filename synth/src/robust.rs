@@ -451,8 +451,9 @@ pub struct MuCriterion {
     /// has a pole on the axis; None when it stays stable up to `true_ray_checked_to`. A point
     /// of the true system, so an upper bound of its k_max when the fit has missed a kink.
     pub k_true_on_ray: Option<f64>,
-    /// How far along that ray the true closed loop was examined, in units of the box: `k_box`,
-    /// or less where the true model cannot be built (reason in `true_pole_unavailable`).
+    /// How far along that ray the true closed loop was followed, in units of the box: to its
+    /// crossing, to `k_box`, or less where the true model or its eigenvalues cannot be
+    /// computed (reason in `true_pole_unavailable`; a crossing found before that is kept).
     pub true_ray_checked_to: f64,
     /// Closed-loop eigenvalue computations the search spent.
     pub evaluations: usize,
@@ -471,8 +472,8 @@ impl MuCriterion {
 }
 
 /// Points of the coarse scan of the true closed loop along the worst-case ray before the
-/// first unstable one is bisected; finer than the fitted crossing's own spacing from 0 would
-/// need, since the true loop's abscissa is smooth along the ray between the gain law's kinks.
+/// first unstable one is bisected. An unstable stretch shorter than the spacing (k_box / 24,
+/// 0.125 boxes at the default k_box of 3) lying between two stable scan points is missed.
 const TRUE_RAY_SCAN: usize = 24;
 
 /// The first size s ∈ (0, s_max] along the unit-∞-norm direction `dir` at which `abscissa`
@@ -496,8 +497,9 @@ fn first_crossing_on_ray(
                     match abscissa(&at(mid)) {
                         Ok(re) if re < 0.0 => lo = mid,
                         Ok(_) => hi = mid,
-                        // built at both ends, so a failure between them is the model's, loud
-                        Err(e) => return (None, lo, Some(e)),
+                        // `hi` is still a destabilising point of the true loop: keep it as
+                        // the bound and say why it was not narrowed
+                        Err(e) => return (Some(hi), lo, Some(e)),
                     }
                 }
                 return (Some(hi), hi, None);
@@ -809,6 +811,15 @@ mod tests {
         let (k, to, why) = first_crossing_on_ray(&dir, 3.0, partial);
         assert_eq!((k, to), (None, 1.25));
         assert_eq!(why.as_deref(), Some("T outside the data"));
+        // a failure inside the bisection keeps the unstable point found, and says why
+        let gap = |d: &[f64]| match d[0] {
+            x if x >= 1.0 => Ok(1.0),
+            x if x > 0.9 => Err("no convergence".to_string()),
+            _ => Ok(-1.0),
+        };
+        let (k, to, why) = first_crossing_on_ray(&dir, 3.0, gap);
+        assert_eq!((k, why.as_deref()), (Some(1.0), Some("no convergence")));
+        assert!((0.875..=0.9).contains(&to), "{to}");
     }
 
     /// Issue 5's cross-check on a launcher case: the rigid closed loop of the final table at
