@@ -249,8 +249,7 @@ impl RobustModel {
             delta: delta.to_vec(),
             message,
         };
-        let ev = a.eigenvalues().map_err(|e| fail(format!("true closed-loop eigenvalues: {e:?}")))?;
-        let top = ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        let top = largest_real_part(&a).map_err(|e| fail(format!("true closed-loop eigenvalues: {e}")))?;
         if top.is_finite() {
             Ok(top)
         } else {
@@ -325,13 +324,12 @@ impl RobustModel {
             });
         }
         let abscissa = |a: &Mat<f64>| -> Result<f64, RobustError> {
-            let ev = a.eigenvalues().map_err(|e| RobustError::Sample {
+            largest_real_part(a).map_err(|e| RobustError::Sample {
                 t_s: self.t_s,
                 p0_deg_s: self.p0_deg_s,
                 delta: delta.to_vec(),
-                message: format!("eigenvalues of the closed loop at the worst case: {e:?}"),
-            })?;
-            Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
+                message: format!("eigenvalues of the closed loop at the worst case: {e}"),
+            })
         };
         let closed = lft.close(delta)?;
         let n = lft.n_states;
@@ -345,6 +343,13 @@ impl RobustModel {
             true_unavailable: None,
         })
     }
+}
+
+/// The largest real part of the eigenvalues of `a` (rad/s for a state matrix); the eigenvalue
+/// solver's failure as text.
+fn largest_real_part(a: &Mat<f64>) -> Result<f64, String> {
+    let ev = a.eigenvalues().map_err(|e| format!("{e:?}"))?;
+    Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
 }
 
 /// How far from the imaginary axis (rad/s) the fitted model's nearest pole may sit at the LFT's
