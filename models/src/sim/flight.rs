@@ -505,6 +505,23 @@ impl<'v> Flight<'v> {
     /// for; Ṗ is the roll torque over Ixx), and the reaction of these forces on the reference
     /// body, second order in the deformation (the deformed body's added roll inertia
     /// `Σ m_k |q_k|²` and angular momentum `Σ m_k (q_yaw,k q̇_pitch,k − q_pitch,k q̇_yaw,k)`).
+    ///
+    /// And the gyroscopic moments of the spinning sections' own roll inertia `j_x(η)`, which the
+    /// beam's modes (no rotary inertia) do not carry: a section turned by the bending,
+    /// `θ = (0, θy, θz)` with `θy = Σ φ'_k q_pitch,k`, `θz = −Σ φ'_k q_yaw,k`, spins about its
+    /// own axis at `ω_x' = P (1 − ½|θ|²) − (θy R − θz Q) − ½ (θ × θ̇)_x`, and the first-order
+    /// terms of `½ ∫ j_x ω_x'²` give the moments `−j_x (P θ̇z + (P² − R²) θy + Q R θz)` about Y
+    /// and `−j_x (−P θ̇y + (P² − Q²) θz + Q R θy)` about Z, projected on the slopes through
+    /// `G_kl = ∫ j_x φ'_k φ'_l` ([`super::modal::ModalTable::polar_kg`]):
+    /// `τ_pitch,k += Σ_l G_kl (P q̇_yaw,l − (P² − R²) q_pitch,l + Q R q_yaw,l)`,
+    /// `τ_yaw,k += Σ_l G_kl (−P q̇_pitch,l − (P² − Q²) q_yaw,l + Q R q_pitch,l)`.
+    /// The P q̇ term opposes the mass's Coriolis term: in inertial space the plane of a bending
+    /// mode precesses at about `−P G_kk / (2 m_k)` (docs/simulator.md). The section's transverse
+    /// rotary inertia (`j_x / 2` for a thin axisymmetric slice), whose Coriolis term would add
+    /// `2 j_t P θ̇` and its inertia `j_t θ̈`, stays out with the beam's (the Euler–Bernoulli
+    /// modes whose frequencies are the data file's); so does the zeroth-order distributed
+    /// moment `−j_x P (R, −Q)` of the rigid rotation, whose resultant the reference body's own
+    /// `ω × I ω` carries, and the roll acceleration's `½ j_x Ṗ θ` terms as above.
     fn add_rotating_frame_forces(&mut self, x: &[f64]) {
         let l = &self.launcher;
         let Some(m) = &l.modal else { return };
@@ -516,10 +533,18 @@ impl<'v> Flight<'v> {
         let w = self.ws.body_velocity(0);
         let (wx, wy, wz) = (w[0], w[1], w[2]);
         let joint = &model.body(m.node).joint;
+        let g = &m.polar_kg;
         for k in 0..n {
             let (mp, my) = (joint.armature(k), joint.armature(n + k));
-            self.tau[vr.start + k] += mp * ((wx * wx + wy * wy) * q[k] - wy * wz * q[n + k] - 2.0 * wx * qd[n + k]);
-            self.tau[vr.start + n + k] += my * ((wx * wx + wz * wz) * q[n + k] - wy * wz * q[k] + 2.0 * wx * qd[k]);
+            let (mut gyro_p, mut gyro_y) = (0.0, 0.0);
+            for l in 0..n {
+                gyro_p += g[k][l] * (wx * qd[n + l] - (wx * wx - wz * wz) * q[l] + wy * wz * q[n + l]);
+                gyro_y += g[k][l] * (-wx * qd[l] - (wx * wx - wy * wy) * q[n + l] + wy * wz * q[l]);
+            }
+            self.tau[vr.start + k] +=
+                mp * ((wx * wx + wy * wy) * q[k] - wy * wz * q[n + k] - 2.0 * wx * qd[n + k]) + gyro_p;
+            self.tau[vr.start + n + k] +=
+                my * ((wx * wx + wz * wz) * q[n + k] - wy * wz * q[k] + 2.0 * wx * qd[k]) + gyro_y;
         }
     }
 

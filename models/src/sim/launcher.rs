@@ -126,6 +126,21 @@ pub struct ModalBody {
     pub nose: StationShapes,
     /// The grid point of the modes in the model now.
     pub at: GridPoint,
+    /// The sections' slope-weighted roll inertia at `at` ([`ModalTable::polar_kg`]).
+    pub polar_kg: [[f64; super::modal::MAX_MODES_PER_PLANE]; super::modal::MAX_MODES_PER_PLANE],
+}
+
+/// The modal body's slope-weighted section roll inertia at `at`: the table's, or none with
+/// [`RotaryInertia::EulerBernoulli`] (the beam's own inertia only, as on the chain).
+fn sections_roll_inertia(
+    table: &ModalTable,
+    at: GridPoint,
+    rotary: RotaryInertia,
+) -> [[f64; super::modal::MAX_MODES_PER_PLANE]; super::modal::MAX_MODES_PER_PLANE] {
+    match rotary {
+        RotaryInertia::FromRollInertia => table.polar_at(at),
+        RotaryInertia::EulerBernoulli => Default::default(),
+    }
 }
 
 /// The beam's point mass that is the nozzle: the one within 2 m aft of the pivot.
@@ -325,7 +340,8 @@ impl Launcher {
                     Xform::translation(pivot_in_segment_m),
                     RigidInertia::new(0.0, Vector3::zeros(), Matrix3::zeros()),
                 )?;
-                Some(ModalBody { table, node, pivot, imu, nose, at })
+                let polar_kg = sections_roll_inertia(&table, at, config.rotary_inertia);
+                Some(ModalBody { table, node, pivot, imu, nose, at, polar_kg })
             }
         };
         let (nozzle_parent, nozzle_x_tree) = match &modal {
@@ -393,6 +409,7 @@ impl Launcher {
         self.chain.segments = segments;
         if let Some(m) = self.modal.as_mut() {
             m.at = m.table.locate(t_s);
+            m.polar_kg = sections_roll_inertia(&m.table, m.at, self.config.rotary_inertia);
             let (fs, ds) = (self.config.bending_frequency_scale, self.config.bending_damping_scale);
             let shapes = m.table.joint_shapes(&m.pivot, m.at, fs, ds);
             self.model.set_joint(m.node, Joint::modal(shapes)?)?;

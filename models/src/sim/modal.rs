@@ -44,6 +44,12 @@ pub struct ModalTable {
     pub mass_kg: Vec<[f64; MAX_MODES_PER_PLANE]>,
     /// The data file's damping ratio of each mode.
     pub damping_ratio: [f64; MAX_MODES_PER_PLANE],
+    /// Per grid time: the sections' roll inertia weighted by the modes' slopes,
+    /// `G_kl = ∫ j_x φ'_k φ'_l dη + Σ_p j_x,p φ'_k(η_p) φ'_l(η_p)` (kg, φ' in 1/m; the signs of
+    /// continuity applied), `j_x` the data file's roll inertia less the nozzle's shared by mass as
+    /// on the segment chain ([`super::segments`]). The spinning sections' gyroscopic moments on
+    /// the bending ([`Self::polar_at`], `Flight::add_rotating_frame_forces`).
+    pub polar_kg: Vec<[[f64; MAX_MODES_PER_PLANE]; MAX_MODES_PER_PLANE]>,
     modes: Vec<Vec<BendingMode>>,
     /// +1 or −1 per grid time and mode (sign continuity).
     signs: Vec<[f64; MAX_MODES_PER_PLANE]>,
@@ -98,6 +104,47 @@ impl StationShapes {
     }
 }
 
+/// `∫ m φ'_k φ'_l dη + Σ_p m_p φ'_k(η_p) φ'_l(η_p)` over the beam's line mass and point masses
+/// (kg/m², the modes as solved), and the beam's whole mass (kg). Three Gauss points on each
+/// interval between the line mass's stations and the modes' mesh nodes: exact, the line mass
+/// being linear there and each slope a quadratic (degree 5).
+fn slope_weighted_mass(
+    beam: &crate::beam::Beam,
+    modes: &[BendingMode],
+) -> ([[f64; MAX_MODES_PER_PLANE]; MAX_MODES_PER_PLANE], f64) {
+    let (a, b) = (beam.eta_m[0], *beam.eta_m.last().expect("a validated beam has stations"));
+    let mut breaks: Vec<f64> = beam.eta_m.clone();
+    for m in modes {
+        let mesh = m.mesh();
+        breaks.extend((0..mesh.n_nodes()).map(|i| mesh.node_eta_m(i)).filter(|x| (a..=b).contains(x)));
+    }
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
+    let gauss = [(-(0.6f64).sqrt(), 5.0 / 9.0), (0.0, 8.0 / 9.0), ((0.6f64).sqrt(), 5.0 / 9.0)];
+    let mut s = [[0.0; MAX_MODES_PER_PLANE]; MAX_MODES_PER_PLANE];
+    let mut mass = 0.0;
+    let mut add = |eta: f64, w: f64| {
+        mass += w;
+        let d: [f64; MAX_MODES_PER_PLANE] = std::array::from_fn(|k| modes.get(k).map_or(0.0, |m| m.dphi_deta(eta)));
+        for k in 0..MAX_MODES_PER_PLANE {
+            for l in 0..MAX_MODES_PER_PLANE {
+                s[k][l] += w * (d[k] * d[l]);
+            }
+        }
+    };
+    for pair in breaks.windows(2) {
+        let (mid, half) = (0.5 * (pair[0] + pair[1]), 0.5 * (pair[1] - pair[0]));
+        for (x, w) in gauss {
+            let eta = mid + half * x;
+            add(eta, w * half * super::segments::lerp_table(&beam.eta_m, &beam.line_mass_kg_m, eta));
+        }
+    }
+    for p in &beam.point_masses {
+        add(p.eta_m, p.mass_kg);
+    }
+    (s, mass)
+}
+
 fn lerp(v: &[[f64; MAX_MODES_PER_PLANE]], at: GridPoint) -> [f64; MAX_MODES_PER_PLANE] {
     let (a, b) = (v[at.i], v[(at.i + 1).min(v.len() - 1)]);
     std::array::from_fn(|k| a[k] + at.w * (b[k] - a[k]))
@@ -131,6 +178,7 @@ impl ModalTable {
             omega_rad_s: Vec::new(),
             mass_kg: Vec::new(),
             damping_ratio: std::array::from_fn(|k| flex.damping_ratio.get(k).copied().unwrap_or(0.0)),
+            polar_kg: Vec::new(),
             modes: Vec::new(),
             signs: Vec::new(),
             nozzle_k,
@@ -138,9 +186,12 @@ impl ModalTable {
         for &t in &times_s {
             let mut beam =
                 beam_at(vehicle, t).ok_or_else(|| SimError::Config("the vehicle has no beam data".into()))?;
+            // the roll inertia the sections share, as the segment chain's (`Launcher::build`)
+            let mut roll_total = vehicle.roll_inertia_kg_m2(t);
             if nozzle_k < beam.point_masses.len() {
-                beam.point_masses.remove(nozzle_k);
+                roll_total -= beam.point_masses.remove(nozzle_k).pitch_inertia_kg_m2;
             }
+            let roll_total = roll_total.max(0.0);
             let modes = beam.bending_modes(modes_per_plane, *elements).map_err(|e| {
                 SimError::Config(format!("modal launcher: the beam's modes at {t} s without the nozzle: {e}"))
             })?;
@@ -153,6 +204,10 @@ impl ModalTable {
                     signs[k] = if dot < 0.0 { -prev_sign } else { prev_sign };
                 }
             }
+            let (slope_mass, mass) = slope_weighted_mass(&beam, &modes);
+            table.polar_kg.push(std::array::from_fn(|k| {
+                std::array::from_fn(|l| signs[k] * signs[l] * roll_total / mass * slope_mass[k][l])
+            }));
             table.omega_rad_s.push(std::array::from_fn(|k| modes.get(k).map_or(0.0, |m| m.omega_rad_s)));
             table.mass_kg.push(std::array::from_fn(|k| modes.get(k).map_or(1.0, |m| m.generalized_mass_kg)));
             table.signs.push(signs);
@@ -177,6 +232,12 @@ impl ModalTable {
             )));
         }
         Ok(())
+    }
+
+    /// The sections' slope-weighted roll inertia [`Self::polar_kg`] at grid point `at`.
+    pub fn polar_at(&self, at: GridPoint) -> [[f64; MAX_MODES_PER_PLANE]; MAX_MODES_PER_PLANE] {
+        let (a, b) = (&self.polar_kg[at.i], &self.polar_kg[(at.i + 1).min(self.polar_kg.len() - 1)]);
+        std::array::from_fn(|k| std::array::from_fn(|l| a[k][l] + at.w * (b[k][l] - a[k][l])))
     }
 
     /// Where flight time `t_s` falls (held at the ends).
@@ -278,5 +339,64 @@ mod tests {
             assert!(p4[k] * p5[k] > 0.0, "mode {}: {} then {}", k + 1, p4[k], p5[k]);
         }
         assert!(ModalTable::build(&v, 4, nozzle_k).unwrap_err().to_string().contains("1 to 3"));
+    }
+
+    /// The slope-weighted mass by Gauss points on the merged breakpoints equals a fine midpoint
+    /// sum of the same integrand (an independent quadrature, 400,000 points, error O(h²)), and
+    /// the table's G is that times the roll inertia per unit mass: symmetric, positive definite.
+    #[test]
+    fn sim_modal_slope_weighted_mass_matches_a_fine_midpoint_sum() {
+        let v = Vehicle::embedded().unwrap();
+        let FlexSource::Beam { elements, .. } = &v.flexibility.source else { panic!("beam data") };
+        let t = 55.0;
+        let mut beam = beam_at(&v, t).unwrap();
+        let nozzle_k = super::super::launcher::nozzle_point_mass(&v, &beam).unwrap();
+        let j_n = beam.point_masses.remove(nozzle_k).pitch_inertia_kg_m2;
+        let modes = beam.bending_modes(3, *elements).unwrap();
+        let (s, mass) = slope_weighted_mass(&beam, &modes);
+        let (a, b) = (beam.eta_m[0], *beam.eta_m.last().unwrap());
+        let n = 400_000;
+        let h = (b - a) / n as f64;
+        let mut fine = [[0.0; 3]; 3];
+        let mut fine_mass: f64 = beam.point_masses.iter().map(|p| p.mass_kg).sum();
+        for i in 0..n {
+            let eta = a + (i as f64 + 0.5) * h;
+            let m = super::super::segments::lerp_table(&beam.eta_m, &beam.line_mass_kg_m, eta) * h;
+            fine_mass += m;
+            for k in 0..3 {
+                for l in 0..3 {
+                    fine[k][l] += m * modes[k].dphi_deta(eta) * modes[l].dphi_deta(eta);
+                }
+            }
+        }
+        for p in &beam.point_masses {
+            for k in 0..3 {
+                for l in 0..3 {
+                    fine[k][l] += p.mass_kg * modes[k].dphi_deta(p.eta_m) * modes[l].dphi_deta(p.eta_m);
+                }
+            }
+        }
+        assert!((mass - fine_mass).abs() < 1e-6 * fine_mass, "{mass} against {fine_mass}");
+        let scale = s[2][2];
+        for k in 0..3 {
+            for l in 0..3 {
+                assert!((s[k][l] - fine[k][l]).abs() < 1e-6 * scale, "S[{k}][{l}] {} against {}", s[k][l], fine[k][l]);
+            }
+        }
+        // the table at that grid time: G = (ixx − J_nozzle) / M · S, with the signs of continuity
+        let table = ModalTable::build(&v, 3, nozzle_k).unwrap();
+        let i = table.times_s.iter().position(|&x| x == t).expect("55 s is a grid time");
+        let (_, signs) = table.modes_at(i).unwrap();
+        let g = table.polar_at(GridPoint { i, w: 0.0 });
+        let per_kg = (v.roll_inertia_kg_m2(t) - j_n) / mass;
+        for k in 0..3 {
+            assert!(g[k][k] > 0.0);
+            for l in 0..3 {
+                assert_eq!(g[k][l], g[l][k]);
+                let want = signs[k] * signs[l] * per_kg * s[k][l];
+                assert!((g[k][l] - want).abs() <= 1e-12 * want.abs().max(g[0][0]), "G[{k}][{l}] {}", g[k][l]);
+            }
+        }
+        println!("G(55 s) / m_k: {:?}", (0..3).map(|k| g[k][k] / table.mass_kg[i][k]).collect::<Vec<_>>());
     }
 }

@@ -26,10 +26,12 @@ use crate::vehicle::piecewise_linear_moments;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RotaryInertia {
     /// Roll inertia from the data file (`ixx` shared by mass), pitch inertia
-    /// raised where needed to `ixx_seg / 2` (a physical rigid segment).
+    /// raised where needed to `ixx_seg / 2` (a physical rigid segment). On the modal body, the
+    /// same shared roll inertia spins with the sections' turns (their gyroscopic moments,
+    /// [`super::modal::ModalTable::polar_kg`]).
     FromRollInertia,
     /// Beam inertia only (1e-6 of the pitch inertia in roll): the beam's
-    /// Euler–Bernoulli model, for the modal check.
+    /// Euler–Bernoulli model, for the modal check. On the modal body, no section roll inertia.
     EulerBernoulli,
 }
 

@@ -812,52 +812,61 @@ fn sim_flexibility_increment_matches_aeroelastic_lila3d() {
 }
 
 /// An axisymmetric launcher spinning about its axis, free (no gravity, loads or thrust, mass
-/// frozen at 55 s, structural and gimbal damping off), bent in its pitch plane and at rest in
-/// inertial space: a beam without rotary inertia keeps bending in that plane of inertial space,
-/// whatever the spin (the Coriolis and centrifugal forces of the rolling axes exactly undo the
-/// roll in the modal equations: the whirls at ω ± P in the body's axes are ω in inertial
-/// space). Spun at 1 rad/s for 1.5 s (1.5 rad of roll), the bending's largest component out of
-/// its initial inertial plane, against its largest in it (the modal body's first-mode
-/// deflection; the chain's mid joint's bending rotation), stays under 0.5 % on the modal
-/// launcher as flown (gimbal, its modes the beam's, which has no rotary inertia) and on the
-/// segment chain with the beam's Euler–Bernoulli sections and the nozzle locked, whose exact
-/// kinematics need no such forces. Measured: modal 1.7e-3, chain 2.8e-3; without the
-/// rotating-frame forces (`Flight::add_rotating_frame_forces`) the modal body's plane rolls with
-/// the body, 0.966.
+/// frozen at 55 s, structural and gimbal damping off), bent in its first pitch mode (0.01 m) and
+/// at rest in inertial space, spun at 1 rad/s for 1.5 s (1.5 rad of roll).
 ///
-/// The flight's chain, whose segments carry the launcher's roll inertia, does not keep its
-/// plane: the spinning sections' gyroscopic moments precess it, 14 % out of plane at 1 rad/s
-/// (7.2 % at 0.5, 3.6 % at 0.25 rad/s: in proportion to the spin; asserted above 5 % at 1 rad/s).
-/// The modal body leaves that out with the beam's rotary inertia (docs/simulator.md). (The
-/// Euler–Bernoulli chain on the nozzle's gimbal reaches 2.8 %, where the modal body on it stays
-/// at 0.17 %; not explained.)
+/// A beam without rotary inertia keeps bending in that plane of inertial space, whatever the
+/// spin: the Coriolis and centrifugal forces of the rolling axes undo the roll in the modal
+/// equations (the whirls at ω ± P in the body's axes are ω in inertial space). Asserted under
+/// 0.5 % out of plane on the modal body and on the 10-segment chain (nozzle locked) with
+/// Euler–Bernoulli sections (no roll inertia), whose exact kinematics need no such forces;
+/// measured 1.7e-3 and 7e-4 (the modal body without its rotating-frame forces rolls with the
+/// body, 0.966).
+///
+/// With the sections' roll inertia `j_x` the plane turns in the sense of the spin: the
+/// sections' gyroscopic moments oppose the mass's Coriolis force, and a mode's whirls split
+/// about `P G_11 / (2 m_1)` in inertial space (`G_11 = ∫ j_x φ'₁²`, 9.1 % of m₁ here). The
+/// modal body (`Flight::add_rotating_frame_forces`) and the 20-segment chain, whose rigid
+/// segments carry the same roll inertia shared by mass and need no such term, two formulations
+/// that share only the data, turn at 0.0444 and 0.0450 rad/s: asserted within 4 % of each
+/// other, and the modal body within 5 % of the closed form of its first mode alone (0.0456).
+/// The 10-segment chain turns at 0.0470 (5.8 % above the modal body), the 40-segment one at
+/// 0.0451. Before 2026-12-25 the modal body had no such moments, and the chain's test started
+/// from a half sine of joint rotations read at the mid joint, a mix of modes (0.14 out of plane).
 #[test]
-fn sim_spinning_launcher_bends_in_a_plane_fixed_in_inertial_space() {
+fn sim_spinning_launcher_bending_plane_turns_with_the_sections_roll_inertia() {
     use super::launcher::Structure;
-    use super::segments::RotaryInertia;
-    let gimbal = UNDAMPED_GIMBAL;
-    let modal = spinning_out_of_plane(
-        Structure::Modal { modes_per_plane: 3 },
-        1,
-        1e-3,
-        gimbal,
-        RotaryInertia::FromRollInertia,
-        1.0,
-    );
-    let chain = spinning_out_of_plane(
-        Structure::SegmentChain,
-        10,
-        2.5e-4,
-        NozzleMount::Locked,
-        RotaryInertia::EulerBernoulli,
-        1.0,
-    );
-    let flown = spinning_out_of_plane(Structure::SegmentChain, 10, 2.5e-4, gimbal, RotaryInertia::FromRollInertia, 1.0);
+    use super::segments::RotaryInertia::{EulerBernoulli, FromRollInertia};
+    let spin = 1.0;
+    let run = |structure, n, h, rotary| spinning_out_of_plane(structure, n, h, UNDAMPED_GIMBAL, rotary, spin);
+    let modal = Structure::Modal { modes_per_plane: 3 };
+    let beam_modal = run(modal, 1, 1e-3, EulerBernoulli);
+    // nozzle locked: on its gimbal this chain leaves its plane by 4.3e-3 (2.8e-3 from a half
+    // sine of joint turns), the modal body on it by 1.7e-3; not explained
+    let beam_chain =
+        spinning_out_of_plane(Structure::SegmentChain, 10, 2.5e-4, NozzleMount::Locked, EulerBernoulli, spin);
+    let flown_modal = run(modal, 1, 1e-3, FromRollInertia);
+    let flown_chain = run(Structure::SegmentChain, 20, 6e-5, FromRollInertia);
+    let v = Vehicle::embedded().unwrap();
+    let cfg = LauncherConfig { segments: 1, structure: modal, nozzle: UNDAMPED_GIMBAL, ..LauncherConfig::default() };
+    let f = free_launcher(&v, 55.0, cfg);
+    let m = f.launcher.modal.as_ref().unwrap();
+    let g1 = m.polar_kg[0][0] / f.launcher.model.body(m.node).joint.armature(0);
+    let closed_form = 0.5 * g1 * spin;
+    let rate = |s: Spin| s.turn_rad / s.at_s;
     println!(
-        "spinning launcher, bending out of its inertial plane: modal {modal:e}, Euler-Bernoulli chain {chain:e}, the flight's chain {flown:e}"
+        "spinning launcher: out of plane without roll inertia, modal {:e}, chain {:e}; turn rate with it, modal {:e}, chain {:e}, closed form {closed_form:e} rad/s (G11/m1 {g1:e})",
+        beam_modal.out_of_plane,
+        beam_chain.out_of_plane,
+        rate(flown_modal),
+        rate(flown_chain)
     );
-    assert!(modal < 5e-3 && chain < 5e-3, "modal {modal:e}, chain {chain:e}");
-    assert!(flown > 0.05, "the sections' roll inertia no longer precesses the chain's bending: {flown:e}");
+    assert!(beam_modal.out_of_plane < 5e-3 && beam_chain.out_of_plane < 5e-3, "{beam_modal:?} {beam_chain:?}");
+    assert!(
+        (rate(flown_modal) - rate(flown_chain)).abs() < 0.04 * rate(flown_chain),
+        "{flown_modal:?} {flown_chain:?}"
+    );
+    assert!((rate(flown_modal) - closed_form).abs() < 0.05 * closed_form, "{flown_modal:?} against {closed_form}");
 }
 
 /// The largest component of the bending out of its initial inertial plane over 1.5 s of free
@@ -869,7 +878,7 @@ fn spinning_out_of_plane(
     nozzle: NozzleMount,
     rotary_inertia: super::segments::RotaryInertia,
     spin_rad_s: f64,
-) -> f64 {
+) -> Spin {
     use crate::multibody::{forward_kinematics, Rk4, Workspace};
     use crate::trajectory::Trajectory;
     let v = Vehicle::embedded().unwrap();
@@ -883,12 +892,12 @@ fn spinning_out_of_plane(
     let model = f.launcher.model.clone();
     x[nq..nq + 6].copy_from_slice(&[spin_rad_s, 0.0, 0.0, 0.0, 0.0, 0.0]);
     x[nq + 6..nq + nv].iter_mut().for_each(|r| *r = 0.0);
-    // Bent in the pitch plane and at rest in inertial space: the first pitch mode, or the chain's
-    // joints turned about Y in a half sine, with the body-axes rates −ω × u that hold the bent
-    // sections still as the body rolls under them (left out, the roll's P × u sets the
-    // bending whirling from the start, out of its plane by P/ω₁ = 4 %). `bending` reads the
-    // bending as a vector in the body's axes: the first mode's deflection (0, q_yaw, q_pitch),
-    // or the mid joint's rotation (0, θy, θz).
+    // Bent in the first pitch mode and at rest in inertial space: the modal coordinate, or the
+    // chain's joints turned about Y by the mode's slope steps between segment centres, with the
+    // body-axes rates −ω × u that hold the bent sections still as the body rolls under them
+    // (left out, the roll's P × u sets the bending whirling from the start, out of its plane by
+    // P/ω₁ = 4 %). `bending` reads the bending as a vector in the body's axes: the first mode's
+    // deflection (0, q_yaw, q_pitch), or the most turned joint's rotation (0, θy, θz).
     let (i_y, i_z) = match modal_node {
         Some(node) => {
             let (qr, vr) = (model.q_range(node), model.v_range(node));
@@ -897,13 +906,29 @@ fn spinning_out_of_plane(
             (qr.start + 3, qr.start)
         }
         None => {
-            for i in 1..segments {
+            // the first mode's 0.01 m of deflection, read at the joint turned most
+            let turns: Vec<f64> = {
+                let beam = crate::flex::beam_at(&v, t0).unwrap();
+                let nozzle_k = super::launcher::nozzle_point_mass(&v, &beam).unwrap();
+                let table = super::modal::ModalTable::build(&v, 1, nozzle_k).unwrap();
+                let at = table.locate(t0);
+                let chain = &f.launcher.chain;
+                // a joint turns its segment against the one before: the slope's step between
+                // the two segments' centres
+                let slope = |i: usize| {
+                    let s = &chain.segments[i];
+                    table.station(0.5 * (s.start_m + s.end_m)).at(at).1[0]
+                };
+                (0..segments).map(|i| if i == 0 { 0.0 } else { slope(i) - slope(i - 1) }).collect()
+            };
+            for (i, turn) in turns.iter().enumerate().skip(1) {
                 let (qr, vr) = (model.q_range(i), model.v_range(i));
-                x[qr.start] = 1e-3 * (std::f64::consts::PI * i as f64 / segments as f64).sin();
+                x[qr.start] = 0.01 * turn;
                 x[qr.start + 1] = 0.0;
                 x[nq + vr.start + 1] = -spin_rad_s * x[qr.start];
             }
-            let qr = model.q_range(segments / 2);
+            let probe = (1..segments).max_by(|a, b| turns[*a].abs().total_cmp(&turns[*b].abs())).unwrap();
+            let qr = model.q_range(probe);
             (qr.start, qr.start + 1)
         }
     };
@@ -923,14 +948,37 @@ fn spinning_out_of_plane(
     let (along, across) = (b0.normalize(), axis.cross(&b0).normalize());
     let mut rk = Rk4::new(x.len());
     let (mut in_plane, mut out_of_plane) = (0.0f64, 0.0f64);
-    let steps = (1.5 / h).round() as usize;
+    let steps = (SPIN_S / h).round() as usize;
+    // the plane's turn, read where the bending is largest over the last 0.3 s (more than a
+    // period of the first mode, 0.25 s)
+    let (mut peak, mut turn) = (0.0f64, (0.0, 0.0));
     for k in 0..steps {
         f.step(&mut rk, t0 + k as f64 * h, &mut x, h).unwrap();
         let b = inertial(&x);
         in_plane = in_plane.max(b.dot(&along).abs());
         out_of_plane = out_of_plane.max(b.dot(&across).abs());
+        let t = (k + 1) as f64 * h;
+        if t > SPIN_S - 0.3 && b.norm() > peak {
+            peak = b.norm();
+            turn = ((b.dot(&across) / b.dot(&along)).atan(), t);
+        }
     }
 
     assert!((x[nq] - spin_rad_s).abs() < 1e-3 * spin_rad_s, "the spin holds: {}", x[nq]);
-    out_of_plane / in_plane
+    Spin { out_of_plane: out_of_plane / in_plane, turn_rad: turn.0, at_s: turn.1 }
+}
+
+/// How long [`spinning_out_of_plane`] spins the launcher, s.
+const SPIN_S: f64 = 1.5;
+
+/// What [`spinning_out_of_plane`] measures.
+#[derive(Debug, Clone, Copy)]
+struct Spin {
+    /// The largest component of the bending out of its initial inertial plane over the spin,
+    /// relative to the largest in it.
+    out_of_plane: f64,
+    /// The bending's plane, turned about the roll axis from its initial one (rad, in the sense of
+    /// the spin), read at `at_s` after the start.
+    turn_rad: f64,
+    at_s: f64,
 }
