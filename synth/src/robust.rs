@@ -460,19 +460,91 @@ pub struct MuCriterion {
     /// crossing, to `k_box`, or less where the true model or its eigenvalues cannot be
     /// computed (reason in `true_pole_unavailable`; a crossing found before that is kept).
     pub true_ray_checked_to: f64,
+    /// The true closed loop at the corners of the required box, whatever the fit found.
+    pub corners: CornerCheck,
     /// Closed-loop eigenvalue computations the search spent.
     pub evaluations: usize,
 }
 
-impl MuCriterion {
-    /// The k_max the iteration and the specification judge: the smaller of the fitted model's
-    /// crossing and the true closed loop's on the same ray, so that neither a fit that misses
-    /// a kink of the gain law nor a truncation can pass a table the true loop fails.
-    pub fn judged_k_max(&self) -> Option<f64> {
-        match (self.k_max_upper, self.k_true_on_ray) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
+/// The true closed loop (re-trimmed, re-linearised, the gain law evaluated exactly) at the 2^q
+/// corners of the box of size `size` (‖δ‖∞ = size, the required k_max): the classic vertex
+/// check, independent of the fit, so that a box the fit passes, or where it finds no crossing
+/// at all, is still seen on the true system at the points where a real-parameter box is most
+/// often worst. Corners are not the only candidates (an interior or edge point can be worse):
+/// this adds 2^q points of the truth to the fitted search, it does not replace it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CornerCheck {
+    /// The size of the box whose corners were checked, in units of the uncertainty box.
+    pub size: f64,
+    /// Corners whose true closed loop was computed, of `of` (2^q).
+    pub computed: usize,
+    pub of: usize,
+    /// The largest real part of the true closed loop's poles over the computed corners, rad/s,
+    /// and that corner (normalised δ).
+    pub abscissa_rad_s: Option<f64>,
+    pub worst_corner: Vec<f64>,
+    /// The smallest size, over the rays of the unstable corners, at which the true closed loop
+    /// has a pole on the axis (scan and bisection as on the worst-case ray); None when every
+    /// computed corner is stable. An upper bound of the true k_max.
+    pub k_true: Option<f64>,
+    /// Why a corner or a corner's ray could not be computed (the first reason).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unavailable: Option<String>,
+}
+
+/// [`CornerCheck`] of the box of size `size` in `q` normalised parameters, `abscissa` the true
+/// closed loop's largest real part at δ.
+fn check_corners(q: usize, size: f64, mut abscissa: impl FnMut(&[f64]) -> Result<f64, String>) -> CornerCheck {
+    let of = 1usize << q;
+    let corner = |bits: usize| (0..q).map(|i| if bits >> i & 1 == 1 { size } else { -size }).collect::<Vec<f64>>();
+    let mut check = CornerCheck {
+        size,
+        computed: 0,
+        of,
+        abscissa_rad_s: None,
+        worst_corner: Vec::new(),
+        k_true: None,
+        unavailable: None,
+    };
+    let mut unstable = Vec::new();
+    for bits in 0..of {
+        let d = corner(bits);
+        match abscissa(&d) {
+            Ok(re) => {
+                check.computed += 1;
+                if check.abscissa_rad_s.is_none_or(|top| re > top) {
+                    check.abscissa_rad_s = Some(re);
+                    check.worst_corner = d.clone();
+                }
+                if re >= 0.0 {
+                    unstable.push(d);
+                }
+            }
+            Err(e) => {
+                check.unavailable.get_or_insert(format!("corner {d:?}: {e}"));
+            }
         }
+    }
+    for d in unstable {
+        let dir: Vec<f64> = d.iter().map(|x| x / size).collect();
+        let (k, _, why) = first_crossing_on_ray(&dir, size, &mut abscissa);
+        if let Some(e) = why {
+            check.unavailable.get_or_insert(format!("the ray of corner {d:?}: {e}"));
+        }
+        if let Some(k) = k {
+            check.k_true = Some(check.k_true.map_or(k, |best: f64| best.min(k)));
+        }
+    }
+    check
+}
+
+impl MuCriterion {
+    /// The k_max the iteration and the specification judge: the smallest of the fitted model's
+    /// crossing, the true closed loop's on the same ray and the true closed loop's on the rays
+    /// of the required box's unstable corners, so that neither a fit that misses a kink of the
+    /// gain law nor a truncation can pass a table the true loop fails there.
+    pub fn judged_k_max(&self) -> Option<f64> {
+        [self.k_max_upper, self.k_true_on_ray, self.corners.k_true].into_iter().flatten().reduce(f64::min)
     }
 }
 
@@ -598,6 +670,8 @@ pub fn mu_criterion(
     let eval = |d: &[f64]| -> Result<Mat<f64>, String> { Ok(rm.model.eval(d)) };
     let search = smallest_destabilising(&eval, q, &settings).map_err(|e| ctx(e.to_string()))?;
     let evaluations = search.evaluations;
+    let true_abscissa = |d: &[f64]| rm.true_abscissa(vehicle, trajectory, gains, d).map_err(|e| e.to_string());
+    let corners = check_corners(q, spec.min_k_max, true_abscissa);
     let Some(found) = search.crossing else {
         return Ok(MuCriterion {
             k_max_upper: None,
@@ -611,6 +685,7 @@ pub fn mu_criterion(
             true_pole_unavailable: None,
             k_true_on_ray: None,
             true_ray_checked_to: 0.0,
+            corners,
             evaluations,
         });
     };
@@ -660,9 +735,7 @@ pub fn mu_criterion(
         };
     // The true closed loop along the same ray, out to the search's box.
     let dir: Vec<f64> = found.delta.iter().map(|d| d / found.k).collect();
-    let (k_true_on_ray, true_ray_checked_to, stopped) = first_crossing_on_ray(&dir, k_box, |d| {
-        rm.true_abscissa(vehicle, trajectory, gains, d).map_err(|e| e.to_string())
-    });
+    let (k_true_on_ray, true_ray_checked_to, stopped) = first_crossing_on_ray(&dir, k_box, true_abscissa);
     let true_pole_unavailable = true_pole_unavailable.or(stopped.map(|e| format!("along the worst-case ray: {e}")));
     Ok(MuCriterion {
         k_max_upper: Some(found.k),
@@ -676,6 +749,7 @@ pub fn mu_criterion(
         true_pole_unavailable,
         k_true_on_ray,
         true_ray_checked_to,
+        corners,
         evaluations,
     })
 }
@@ -791,6 +865,19 @@ mod tests {
             };
             let top = |ev: Vec<Complex64>| ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
             assert!(top(truth_at(0.999 * kt)) < 0.0 && top(truth_at(1.001 * kt)) > 0.0);
+            // the true loop at the required box's eight corners, recomputed here
+            let c = &mu.corners;
+            let tops: Vec<f64> = (0..8)
+                .map(|bits| {
+                    let d: Vec<f64> = (0..3).map(|i| if bits >> i & 1 == 1 { 1.0 } else { -1.0 }).collect();
+                    top(rm.true_closed_loop(&v, &tr, &gains, &d).unwrap().eigenvalues().unwrap())
+                })
+                .collect();
+            println!("  true closed loop at the box's corners: {tops:?}; reported {c:?}");
+            assert_eq!((c.computed, c.of, c.size), (8, 8, 1.0));
+            assert_eq!(c.abscissa_rad_s, Some(tops.iter().copied().fold(f64::NEG_INFINITY, f64::max)));
+            assert_eq!(c.k_true.is_some(), tops.iter().any(|&re| re >= 0.0));
+            assert!(mu.judged_k_max().unwrap() <= c.k_true.unwrap_or(f64::INFINITY));
         }
     }
 
@@ -825,6 +912,57 @@ mod tests {
         let (k, to, why) = first_crossing_on_ray(&dir, 3.0, gap);
         assert_eq!((k, why.as_deref()), (Some(1.0), Some("no convergence")));
         assert!((0.875..=0.9).contains(&to), "{to}");
+    }
+
+    /// The corner check on an abscissa known in closed form: re(δ) = δ₀ + δ₁ − 1.5 is unstable
+    /// at the corner (1, 1) of the unit box only, and crosses on its ray at s = 0.75.
+    #[test]
+    fn the_corner_check_finds_the_unstable_corner_and_its_crossing() {
+        let plane = |d: &[f64]| Ok(d[0] + d[1] - 1.5);
+        let c = check_corners(2, 1.0, plane);
+        assert_eq!((c.computed, c.of, c.worst_corner.as_slice()), (4, 4, &[1.0, 1.0][..]));
+        assert_eq!(c.abscissa_rad_s, Some(0.5));
+        let k = c.k_true.expect("the corner (1, 1) is unstable");
+        assert!(k >= 0.75 && k - 0.75 <= 1e-4 * k, "{k}");
+        assert_eq!(c.unavailable, None);
+        // a smaller box is stable at its corners: no crossing, the largest real part reported
+        let c = check_corners(2, 0.5, plane);
+        assert_eq!((c.k_true, c.abscissa_rad_s), (None, Some(-0.5)));
+        // two unstable corners: the nearer crossing is kept
+        let tilted = |d: &[f64]| Ok((d[0] + d[1] - 1.5).max(-d[0] + d[1] - 0.5));
+        let c = check_corners(2, 1.0, tilted);
+        let k = c.k_true.unwrap();
+        assert!(k >= 0.25 && k - 0.25 <= 1e-4 * k, "{k}: the ray (−1, 1) crosses at 0.25, (1, 1) at 0.75");
+        assert_eq!((c.abscissa_rad_s, c.worst_corner.as_slice()), (Some(1.5), &[-1.0, 1.0][..]));
+        // a corner that cannot be computed is counted out and named; the others still judged
+        let partial =
+            |d: &[f64]| if d[0] < 0.0 && d[1] < 0.0 { Err("T outside the data".to_string()) } else { plane(d) };
+        let c = check_corners(2, 1.0, partial);
+        assert_eq!(c.computed, 3);
+        assert!(c.unavailable.as_deref().unwrap().contains("[-1.0, -1.0]: T outside the data"), "{:?}", c.unavailable);
+        assert!(c.k_true.is_some());
+        // and the criterion judges the smallest of the three crossings
+        let mut mu = MuCriterion {
+            k_max_upper: Some(1.2),
+            k_box: 3.0,
+            omega_rad_s: Some(0.5),
+            worst_delta: vec![1.2, -1.2],
+            parameters: vec!["p0".into(), "t".into()],
+            critical_pole: None,
+            singularity_residual: None,
+            true_pole_at_worst: None,
+            true_pole_unavailable: None,
+            k_true_on_ray: Some(1.1),
+            true_ray_checked_to: 1.1,
+            corners: c,
+            evaluations: 0,
+        };
+        assert!((mu.judged_k_max().unwrap() - 0.75).abs() < 1e-3);
+        mu.corners.k_true = None;
+        assert_eq!(mu.judged_k_max(), Some(1.1));
+        mu.k_max_upper = None;
+        mu.k_true_on_ray = None;
+        assert_eq!(mu.judged_k_max(), None);
     }
 
     /// Issue 5's cross-check on a launcher case: the rigid closed loop of the final table at

@@ -140,8 +140,8 @@ fn off_grid_models_behave_like_their_neighbours() {
 /// where the Step 3 table is least robust (T = 65, 75 s; P0 = ±30 deg/s): step B.1 finds a
 /// model with k_max < 1 and its critical triplet (the drift pair the worst parameters carry onto
 /// the axis); steps are accepted on the real-µ criterion, and the iteration ends with every
-/// model's judged k_max (the smaller of the fitted model's destabilising perturbation and the
-/// true closed loop's on the same ray) at or above 1 while the three design-file models keep the eigenvalues Step 3
+/// model's judged k_max (the smallest of the fitted model's destabilising perturbation, the
+/// true closed loop's on the same ray and on the rays of the box's unstable corners) at or above 1 while the three design-file models keep the eigenvalues Step 3
 /// assigned (checked
 /// on fresh eigenvalues of the final gains). The models the iteration adds are assigned on their
 /// analysed plants (roll-off in the loop) and are not re-checked here; an accepted step lowers
@@ -170,6 +170,10 @@ fn mu_iteration_raises_the_robust_margin_and_keeps_the_treated_eigenvalues() {
             assert!(mu.true_ray_checked_to > 0.0, "({} s, {} deg/s): ray not followed", m.t_s, m.p0_deg_s);
             assert!(mu.judged_k_max().unwrap() <= k.min(mu.k_true_on_ray.unwrap_or(f64::INFINITY)));
         }
+        // and the true loop was seen at the required box's eight corners, the fit or not
+        let c = &mu.corners;
+        assert_eq!((c.computed, c.of), (8, 8), "({} s, {} deg/s): {c:?}", m.t_s, m.p0_deg_s);
+        assert!(mu.judged_k_max().unwrap_or(f64::INFINITY) <= c.k_true.unwrap_or(f64::INFINITY));
     }
     assert!(k_min(&before.grid) < 1.0, "the Step 3 table is not robust there: {}", k_min(&before.grid));
     let accepted: Vec<_> = out.iterations.iter().filter(|s| s.outcome.contains("accepted")).collect();

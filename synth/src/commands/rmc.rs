@@ -95,10 +95,23 @@ pub fn print_grid_summary(grid: &[ClosedLoopMetrics]) {
                     .k_true_on_ray
                     .map_or(format!("stable to {:.4} times the box", mu.true_ray_checked_to), |k| format!("{k:.4}"));
                 println!("    (fitted model {fitted}; true closed loop on the same ray {truth})");
+                println!("    {}", corner_line(&mu.corners));
             }
             _ => {
-                println!("  robust margin: no destabilising parameters within {} times the box on any model", mu.k_box)
+                println!("  robust margin: no destabilising parameters within {} times the box on any model", mu.k_box);
+                println!("    {}", corner_line(&mu.corners));
             }
         }
     }
+}
+
+/// The true closed loop at the required box's corners, for the summary.
+fn corner_line(c: &synth::robust::CornerCheck) -> String {
+    let top = c.abscissa_rad_s.map_or("none computed".to_string(), |re| format!("largest real part {re:.4e} rad/s"));
+    let crossing = c.k_true.map_or(String::new(), |k| format!(", a pole on the axis at {k:.4} times the box"));
+    let missing = if c.computed < c.of { format!(" ({} of {} computed)", c.computed, c.of) } else { String::new() };
+    format!(
+        "true closed loop at the {} corners of the required box ({} times it){missing}: {top}{crossing}",
+        c.of, c.size
+    )
 }
