@@ -257,6 +257,20 @@ impl RobustModel {
         }
     }
 
+    /// [`CornerCheck`] of the true closed loop at the corners of the box of size `size` (box
+    /// units): a failed model or eigenvalue computation at a corner is counted out and named.
+    pub fn true_corners(
+        &self,
+        vehicle: &Vehicle,
+        trajectory: &Trajectory,
+        gains: &GainSchedule,
+        size: f64,
+    ) -> CornerCheck {
+        check_corners(self.model.parameters.len(), size, |d| {
+            self.true_abscissa(vehicle, trajectory, gains, d).map_err(|e| e.to_string())
+        })
+    }
+
     /// Largest relative error ‖A_fit(δ) − A_true(δ)‖/‖A_true(δ)‖ over the box's corners and
     /// `extra` deterministic interior points.
     pub fn fit_error(
@@ -670,8 +684,7 @@ pub fn mu_criterion(
     let eval = |d: &[f64]| -> Result<Mat<f64>, String> { Ok(rm.model.eval(d)) };
     let search = smallest_destabilising(&eval, q, &settings).map_err(|e| ctx(e.to_string()))?;
     let evaluations = search.evaluations;
-    let true_abscissa = |d: &[f64]| rm.true_abscissa(vehicle, trajectory, gains, d).map_err(|e| e.to_string());
-    let corners = check_corners(q, spec.min_k_max, true_abscissa);
+    let corners = rm.true_corners(vehicle, trajectory, gains, spec.min_k_max);
     let Some(found) = search.crossing else {
         return Ok(MuCriterion {
             k_max_upper: None,
@@ -735,7 +748,9 @@ pub fn mu_criterion(
         };
     // The true closed loop along the same ray, out to the search's box.
     let dir: Vec<f64> = found.delta.iter().map(|d| d / found.k).collect();
-    let (k_true_on_ray, true_ray_checked_to, stopped) = first_crossing_on_ray(&dir, k_box, true_abscissa);
+    let (k_true_on_ray, true_ray_checked_to, stopped) = first_crossing_on_ray(&dir, k_box, |d| {
+        rm.true_abscissa(vehicle, trajectory, gains, d).map_err(|e| e.to_string())
+    });
     let true_pole_unavailable = true_pole_unavailable.or(stopped.map(|e| format!("along the worst-case ray: {e}")));
     Ok(MuCriterion {
         k_max_upper: Some(found.k),

@@ -253,7 +253,8 @@ fn report_highlights_the_worst_margins_that_synth_margins_computes() {
 
 /// `synth mu`'s worst case re-evaluated on the true closed loop (re-trimmed at the worst
 /// parameters, the gain law exact): with the aerodynamic coefficients alone the fit is exact
-/// (fit error at round-off), so the true loop has its pole on the axis there, as the LFT does.
+/// (fit error at round-off), so the true loop has its pole on the axis there, as the LFT does,
+/// and is stable at the corners of the box the lower bound calls stable.
 #[test]
 fn mu_worst_case_puts_the_true_closed_loop_on_the_axis() {
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(mu_file()).unwrap()).unwrap();
@@ -265,8 +266,17 @@ fn mu_worst_case_puts_the_true_closed_loop_on_the_axis() {
     // measured −6.4e-12 rad/s at (55 s, 20 deg/s), cna = 0.3085 of nominal
     assert!(truth.abs() < 1e-8, "true loop's largest real part {truth:e} at the worst case");
     assert!(check.get("true_unavailable").is_none(), "{check}");
+    // the true loop at the two corners of the box the lower bound calls stable: stable, and the
+    // status says nothing against the bounds
+    let corners = &m["true_corners"];
+    assert_eq!((corners["computed"].as_u64(), corners["of"].as_u64()), (Some(2), Some(2)), "{corners}");
+    assert_eq!(corners["size"].as_f64(), m["k_max_lower"].as_f64());
+    let top = corners["abscissa_rad_s"].as_f64().unwrap();
+    assert!(top < 0.0, "the true loop at the lower bound's corners: {top:e}");
+    assert!(!m["status"].as_str().unwrap().contains("not confirmed on the true"), "{m}");
     let md = std::fs::read_to_string(mu_file().with_file_name("margins.md")).unwrap();
     assert!(md.contains("true loop's largest Re"), "{md}");
+    assert!(md.contains("true loop at the 2/2 corners of the lower bound's box"), "{md}");
 }
 
 #[test]

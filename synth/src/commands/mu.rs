@@ -16,7 +16,7 @@ use models::Kind;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use synth::gains::GainSchedule;
-use synth::robust::{brute_force_k_max_lft, RobustModel, Uncertainty, WorstCaseCheck};
+use synth::robust::{brute_force_k_max_lft, CornerCheck, RobustModel, Uncertainty, WorstCaseCheck};
 
 use crate::args::{Cli, MuArgs, MuMarginArgs, MussvArgs};
 use crate::commands::{vehicle_and_trajectory, UsageError};
@@ -339,6 +339,10 @@ struct ModelMargin {
     /// The largest real part of the poles at the worst case, of the LFT and of the fitted model
     /// (`RobustModel::check_worst_case`); None without a destabilising perturbation.
     worst_case_check: Option<WorstCaseCheck>,
+    /// The true closed loop (re-trimmed, re-linearised, the gain law exact) at the 2^q corners
+    /// of the box of size `k_max_lower`, which the bounds, being the fitted LFT's, say is stable:
+    /// an unstable corner says the fit does not hold there (status). None without a margin.
+    true_corners: Option<CornerCheck>,
     /// Where the k_max upper bound comes from (see `margin_of`).
     lower_bound_method: String,
     /// The branch and bound in parameter space (`--boxes`), when it ran: its own bounds and
@@ -485,6 +489,23 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                             Err(e) => (None, format!("{status}; worst-case check on the fitted model failed: {e}")),
                         }
                     };
+                    // The box the bounds call stable, at its corners on the true closed loop.
+                    let (true_corners, status) = if m.k_max_lower.is_finite() && m.k_max_lower > 0.0 {
+                        let c = rm.true_corners(&vehicle, &trajectory, &gains, m.k_max_lower);
+                        // a crossing within the bounds' own resolution of the box's size is the
+                        // boundary the bounds bracket, not a failure of the fit
+                        let status = match (c.k_true, &c.worst_corner) {
+                            (Some(k), corner) if k < (1.0 - 1e-3) * m.k_max_lower => format!(
+                                "{status}; k_max lower not confirmed on the true closed loop: at the corner {corner:?} of the box of size {:.4} its largest real part is {:.2e} rad/s, a pole on the axis at {k:.4} times the box (the fitted model does not hold there)",
+                                m.k_max_lower,
+                                c.abscissa_rad_s.unwrap_or(f64::NAN)
+                            ),
+                            _ => status,
+                        };
+                        (Some(c), status)
+                    } else {
+                        (None, status)
+                    };
                     let mu_curve: Vec<[f64; 3]> = m.curve.iter().map(|p| [p.omega_rad_s, p.lower, p.upper]).collect();
                     curves.push((t, p0, mu_curve.clone()));
                     ModelMargin {
@@ -501,6 +522,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                         critical_frequency_rad_s: m.critical_frequency_rad_s,
                         worst_case,
                         worst_case_check,
+                        true_corners,
                         lower_bound_method: m.lower_bound_method.into(),
                         branch_and_bound: bb,
                         status,
@@ -521,6 +543,7 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                     critical_frequency_rad_s: f64::NAN,
                     worst_case: Vec::new(),
                     worst_case_check: None,
+                    true_corners: None,
                     lower_bound_method: "none".into(),
                     branch_and_bound: None,
                     status: format!("{e:#}"),
@@ -550,6 +573,10 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                 c.abscissa_true_rad_s
                     .map_or("true loop not computed".to_string(), |a| format!("true loop's largest Re {a:.1e} rad/s")),
             );
+        }
+        if let Some(c) = &m.true_corners {
+            let top = c.abscissa_rad_s.map_or("not computed".to_string(), |a| format!("largest Re {a:.1e} rad/s"));
+            worst.push(format!("true loop at the {}/{} corners of the lower bound's box: {top}", c.computed, c.of));
         }
         let blocks: Vec<String> = m.blocks.iter().map(|b| (-b[0]).to_string()).collect();
         let _ = writeln!(
@@ -620,6 +647,7 @@ mod tests {
                 abscissa_true_rad_s: None,
                 true_unavailable: Some("T outside the data".into()),
             }),
+            true_corners: None,
             lower_bound_method: "parameter-space crossing".into(),
             branch_and_bound: None,
             status: "ok".into(),
