@@ -496,7 +496,8 @@ pub fn run_mu(cli: &Cli, args: &MuArgs) -> Result<()> {
                         // boundary the bounds bracket, not a failure of the fit
                         let status = match (c.k_true, &c.worst_corner) {
                             (Some(k), corner) if k < (1.0 - 1e-3) * m.k_max_lower => format!(
-                                "{status}; k_max lower not confirmed on the true closed loop: at the corner {corner:?} of the box of size {:.4} its largest real part is {:.2e} rad/s, a pole on the axis at {k:.4} times the box (the fitted model does not hold there)",
+                                "{status}; k_max lower not confirmed on the true closed loop: at the corner ({}) of the box of size {:.4} its largest real part is {:.2e} rad/s, a pole on the axis at {k:.4} times the box (the fitted model does not hold there)",
+                                corner.iter().map(|d| format!("{d:+.4}")).collect::<Vec<_>>().join(", "),
                                 m.k_max_lower,
                                 c.abscissa_rad_s.unwrap_or(f64::NAN)
                             ),
