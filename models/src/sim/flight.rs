@@ -500,7 +500,7 @@ impl<'v> Flight<'v> {
     /// `τ_yaw,k += m_k ((P² + R²) q_yaw,k − Q R q_pitch,k + 2 P q̇_pitch,k)`.
     /// The roll rate's share is the one that matters: it splits each mode into whirls at ω ± P in
     /// the body's axes, so that the bending of the spinning, axisymmetric launcher keeps its plane
-    /// in inertial space (`sim_spinning_launcher_bends_in_a_plane_fixed_in_inertial_space`).
+    /// in inertial space (`sim_spinning_launcher_bending_plane_turns_with_the_sections_roll_inertia`).
     /// Left out: the roll acceleration's `−Ṗ e_x × u` (it needs the accelerations being solved
     /// for; Ṗ is the roll torque over Ixx), and the reaction of these forces on the reference
     /// body, second order in the deformation (the deformed body's added roll inertia
@@ -516,9 +516,10 @@ impl<'v> Flight<'v> {
     /// `τ_pitch,k += Σ_l G_kl (P q̇_yaw,l − (P² − R²) q_pitch,l + Q R q_yaw,l)`,
     /// `τ_yaw,k += Σ_l G_kl (−P q̇_pitch,l − (P² − Q²) q_yaw,l + Q R q_pitch,l)`.
     /// The P q̇ term opposes the mass's Coriolis term: in inertial space the plane of a bending
-    /// mode precesses at about `−P G_kk / (2 m_k)` (docs/simulator.md). The section's transverse
-    /// rotary inertia (`j_x / 2` for a thin axisymmetric slice), whose Coriolis term would add
-    /// `2 j_t P θ̇` and its inertia `j_t θ̈`, stays out with the beam's (the Euler–Bernoulli
+    /// mode turns in the sense of the spin at about `P G_kk / (2 m_k)` (docs/simulator.md,
+    /// `sim_spinning_launcher_bending_plane_turns_with_the_sections_roll_inertia`). The
+    /// section's transverse rotary inertia (`j_x / 2` for a thin axisymmetric slice), whose
+    /// Coriolis term would add `2 j_t P θ̇` and its inertia `j_t θ̈`, stays out with the beam's (the Euler–Bernoulli
     /// modes whose frequencies are the data file's); so does the zeroth-order distributed
     /// moment `−j_x P (R, −Q)` of the rigid rotation, whose resultant the reference body's own
     /// `ω × I ω` carries, and the roll acceleration's `½ j_x Ṗ θ` terms as above.
