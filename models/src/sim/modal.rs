@@ -105,9 +105,9 @@ impl StationShapes {
 }
 
 /// `∫ m φ'_k φ'_l dη + Σ_p m_p φ'_k(η_p) φ'_l(η_p)` over the beam's line mass and point masses
-/// (kg/m², the modes as solved), and the beam's whole mass (kg). Three Gauss points on each
-/// interval between the line mass's stations and the modes' mesh nodes: exact, the line mass
-/// being linear there and each slope a quadratic (degree 5).
+/// (kg/m², the modes as solved), and the beam's whole mass (kg). Gauss points (the beam's four)
+/// on each interval between the line mass's stations and the modes' mesh nodes: exact, the line
+/// mass being linear there and each slope a quadratic (degree 5).
 fn slope_weighted_mass(
     beam: &crate::beam::Beam,
     modes: &[BendingMode],
@@ -120,7 +120,6 @@ fn slope_weighted_mass(
     }
     breaks.sort_by(f64::total_cmp);
     breaks.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
-    let gauss = [(-(0.6f64).sqrt(), 5.0 / 9.0), (0.0, 8.0 / 9.0), ((0.6f64).sqrt(), 5.0 / 9.0)];
     let mut s = [[0.0; MAX_MODES_PER_PLANE]; MAX_MODES_PER_PLANE];
     let mut mass = 0.0;
     let mut add = |eta: f64, w: f64| {
@@ -134,7 +133,7 @@ fn slope_weighted_mass(
     };
     for pair in breaks.windows(2) {
         let (mid, half) = (0.5 * (pair[0] + pair[1]), 0.5 * (pair[1] - pair[0]));
-        for (x, w) in gauss {
+        for (x, w) in crate::beam::GAUSS4 {
             let eta = mid + half * x;
             add(eta, w * half * super::segments::lerp_table(&beam.eta_m, &beam.line_mass_kg_m, eta));
         }

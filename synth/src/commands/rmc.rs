@@ -95,13 +95,12 @@ pub fn print_grid_summary(grid: &[ClosedLoopMetrics]) {
                     .k_true_on_ray
                     .map_or(format!("stable to {:.4} times the box", mu.true_ray_checked_to), |k| format!("{k:.4}"));
                 println!("    (fitted model {fitted}; true closed loop on the same ray {truth})");
-                println!("    {}", corner_line(&mu.corners));
             }
             _ => {
-                println!("  robust margin: no destabilising parameters within {} times the box on any model", mu.k_box);
-                println!("    {}", corner_line(&mu.corners));
+                println!("  robust margin: no destabilising parameters within {} times the box on any model", mu.k_box)
             }
         }
+        println!("    {}", corner_line(&mu.corners));
     }
 }
 
